@@ -1,0 +1,14 @@
+#pragma once
+
+#include <CLI/CLI.hpp>
+#include <functional>
+
+namespace palpa::app {
+
+// Each subcommand registers its options and returns the action to run when it was chosen;
+// the action returns the process exit code.
+using Action = std::function<int()>;
+
+Action addSimulateCommand(CLI::App& app);
+
+}  // namespace palpa::app

@@ -1,0 +1,31 @@
+#include <cstdio>
+#include <exception>
+#include <vector>
+
+#include "commands.h"
+#include "palpa/core/load_error.h"
+
+int main(int argc, char** argv) {
+  CLI::App app{"Palpa: a surgical-simulation trainer for tissue handling"};
+  app.require_subcommand(1);
+  std::vector<std::pair<CLI::App*, palpa::app::Action>> commands;
+  const palpa::app::Action simulate = palpa::app::addSimulateCommand(app);
+  commands.emplace_back(app.get_subcommand("simulate"), simulate);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  }
+  try {
+    for (const auto& [command, action] : commands) {
+      if (command->parsed()) return action();
+    }
+  } catch (const palpa::LoadError& e) {
+    std::fprintf(stderr, "palpa: %s\n", e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "palpa: error: %s\n", e.what());
+    return 1;
+  }
+  return 1;
+}

@@ -1,0 +1,273 @@
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <map>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "commands.h"
+#include "palpa/core/grasp.h"
+#include "palpa/core/load_error.h"
+#include "palpa/core/procedural_shapes.h"
+#include "palpa/haptics/trajectory.h"
+#include "palpa/organs/mesh_loader.h"
+
+namespace palpa::app {
+namespace {
+
+using nlohmann::json;
+
+struct SimulateOptions {
+  std::string organ = "sphere";
+  int resolution = 24;
+  std::string trajectory;
+  core::GraspSettings grasp;
+  std::string integrator = "implicit";
+  std::string jsonPath;
+  std::string latticePath;
+  bool quiet = false;
+};
+
+core::TriangleMesh organMesh(const SimulateOptions& o) {
+  if (o.organ == "sphere") return core::makeSphere(45.0, o.resolution);
+  if (o.organ == "cube") return core::makeCube(100.0, o.resolution);
+  return organs::loadMesh(o.organ);
+}
+
+json vec(const Eigen::Vector3d& v) {
+  return json::array({v.x(), v.y(), v.z()});
+}
+
+double percentile(std::vector<double> values, double p) {
+  if (values.empty()) return 0.0;
+  const size_t k = static_cast<size_t>(std::ceil(p * static_cast<double>(values.size()))) - 1;
+  std::nth_element(values.begin(), values.begin() + k, values.end());
+  return values[k];
+}
+
+void writeJson(const std::string& path, const json& doc) {
+  std::ofstream out(path);
+  if (!out) throw LoadError(path, 0, "cannot open for writing");
+  out << doc.dump(1) << '\n';
+  out.close();
+  if (!out) throw LoadError(path, 0, "write failed (disk full?)");
+}
+
+json latticeDump(const core::Grasp& grasp) {
+  const core::Lattice& lattice = grasp.lattice();
+  json nodes = json::array();
+  for (int n = 0; n < lattice.nodeCount(); ++n) nodes.push_back(vec(lattice.restPositions.col(n)));
+  json springs = json::array();
+  for (const core::Spring& s : lattice.springs) {
+    springs.push_back(json::array({s.i, s.j, s.stiffness, s.restLength}));
+  }
+  json fixed = json::array();
+  for (int n = 0; n < lattice.nodeCount(); ++n) {
+    if (lattice.fixed[n]) fixed.push_back(n);
+  }
+  json coupling = json::array();
+  for (size_t c = 0; c < grasp.coupling().nodes().size(); ++c) {
+    coupling.push_back(json::array({grasp.coupling().nodes()[c], grasp.coupling().stiffness()[c]}));
+  }
+  const core::Pose& pose = grasp.graspPose();
+  return {{"units", {{"length", "mm"}, {"stiffness", "mN/mm"}, {"force", "mN"}}},
+          {"cell_size_mm", lattice.grid.cellSize},
+          {"spring_constant_mNpmm", lattice.springConstant},
+          {"nodes", nodes},
+          {"springs", springs},
+          {"fixed", fixed},
+          {"operation_node", lattice.operationNode},
+          {"coupling", coupling},
+          {"grasp_pose",
+           {{"position", vec(pose.position)},
+            {"orientation", json::array({pose.orientation.w(), pose.orientation.x(),
+                                         pose.orientation.y(), pose.orientation.z()})}}}};
+}
+
+int runSimulate(SimulateOptions o) {
+  o.grasp.solver.integrator = o.integrator == "symplectic" ? core::Integrator::SymplecticEuler
+                                                           : core::Integrator::ImplicitEuler;
+  const haptics::Trajectory trajectory = haptics::Trajectory::load(o.trajectory);
+  const core::TriangleMesh mesh = organMesh(o);
+  const core::MeshBvh bvh(mesh);
+  core::Grasp grasp(bvh, o.grasp);
+
+  const double dt = o.grasp.solver.timeStep_s;
+  const long steps = std::lround((trajectory.endTime() - trajectory.startTime()) / dt);
+  json samples = json::array();
+  json grasps = json::array();
+  json lattice = nullptr;
+  json lastDump = nullptr;
+  std::vector<double> stepMicros;
+  stepMicros.reserve(static_cast<size_t>(steps) + 1);
+  bool held = false;
+  int nonFinite = 0;
+  if (!o.quiet) {
+    std::printf("organ %s: %d triangles; E = %.3g kPa (%s calibration), cells %d x %.3g mm\n",
+                o.organ.c_str(), mesh.triangleCount(), o.grasp.youngsModulus_kPa,
+                o.grasp.calibration == core::Calibration::Lattice ? "lattice" : "paper",
+                o.grasp.cells, o.grasp.cellSize_mm);
+  }
+  for (long k = 0; k <= steps; ++k) {
+    const double t = trajectory.startTime() + static_cast<double>(k) * dt;
+    const haptics::TrajectorySample input = trajectory.sample(t);
+    if (input.button && !held) {
+      const core::GraspStart start = grasp.begin(input.pose);
+      held = true;
+      if (start.status != core::GraspStatus::Started) {
+        std::fprintf(stderr, "t = %.3f s: grasp ignored: %s (tip %.2f mm from the surface)\n", t,
+                     start.status == core::GraspStatus::NoContact
+                         ? "no surface within the capture distance"
+                         : "the region holds no usable lattice",
+                     start.distance_mm);
+        grasps.push_back({{"t", t}, {"status", "ignored"}, {"distance_mm", start.distance_mm}});
+      } else {
+        const core::Lattice& l = grasp.lattice();
+        lattice = {{"cells", l.cellCount()},
+                   {"nodes", l.nodeCount()},
+                   {"springs", l.laidSpringCount()},
+                   {"unique_springs", l.springs.size()},
+                   {"fixed_nodes", l.fixedCount()},
+                   {"coupled_nodes", grasp.coupling().nodes().size()},
+                   {"cell_size_mm", l.grid.cellSize},
+                   {"spring_constant_mNpmm", l.springConstant},
+                   {"effective_E_kPa", core::effectiveModulus(l.springConstant, l.grid.cellSize)},
+                   {"build_ms", start.build_ms}};
+        grasps.push_back({{"t", t},
+                          {"status", "started"},
+                          {"operation_point", vec(grasp.graspPose().position)},
+                          {"whole_object", start.build.status == core::BuildStatus::WholeObject}});
+        if (!o.quiet) {
+          std::printf(
+              "t = %.3f s: grasp at (%.1f, %.1f, %.1f) mm: %d cells, %d nodes, %d springs "
+              "(%zu unique), %d fixed, built in %.2f ms\n",
+              t, grasp.graspPose().position.x(), grasp.graspPose().position.y(),
+              grasp.graspPose().position.z(), l.cellCount(), l.nodeCount(), l.laidSpringCount(),
+              l.springs.size(), l.fixedCount(), start.build_ms);
+          std::printf("      t [s]   |F| [N]   Fx [N]   Fy [N]   Fz [N]  |T| [N*mm]\n");
+        }
+      }
+    } else if (!input.button && held) {
+      held = false;
+      if (grasp.state() == core::GraspState::Holding) {
+        if (!o.latticePath.empty()) lastDump = latticeDump(grasp);
+        grasp.release();
+        if (!o.quiet) std::printf("t = %.3f s: released\n", t);
+      }
+    }
+    if (grasp.state() == core::GraspState::Idle) continue;
+    const bool holding = grasp.state() == core::GraspState::Holding;
+    const auto t0 = std::chrono::steady_clock::now();
+    const core::Wrench w = grasp.step(input.pose);
+    const auto t1 = std::chrono::steady_clock::now();
+    stepMicros.push_back(std::chrono::duration<double, std::micro>(t1 - t0).count());
+    if (grasp.lastStepStatus() == core::StepStatus::NonFinite) ++nonFinite;
+    if (!holding) continue;
+    samples.push_back({{"t", t}, {"force_mN", vec(w.force)}, {"torque_mNmm", vec(w.torque)}});
+    if (!o.quiet && k % 100 == 0) {
+      std::printf("  %9.3f  %8.4f %8.4f %8.4f %8.4f  %9.4f\n", t, w.force.norm() / 1000.0,
+                  w.force.x() / 1000.0, w.force.y() / 1000.0, w.force.z() / 1000.0,
+                  w.torque.norm() / 1000.0);
+    }
+  }
+  if (grasp.state() == core::GraspState::Holding && !o.latticePath.empty()) {
+    lastDump = latticeDump(grasp);
+  }
+  const json timing = {
+      {"step_us",
+       {{"p50", percentile(stepMicros, 0.5)},
+        {"p99", percentile(stepMicros, 0.99)},
+        {"max",
+         stepMicros.empty() ? 0.0 : *std::max_element(stepMicros.begin(), stepMicros.end())}}},
+      {"steps", stepMicros.size()}};
+  if (!o.quiet) {
+    std::printf("step time: p50 %.1f us, p99 %.1f us, max %.1f us over %zu steps\n",
+                timing["step_us"]["p50"].get<double>(), timing["step_us"]["p99"].get<double>(),
+                timing["step_us"]["max"].get<double>(), stepMicros.size());
+  }
+  if (nonFinite > 0) std::fprintf(stderr, "warning: %d steps gave non-finite state\n", nonFinite);
+  if (!o.jsonPath.empty()) {
+    writeJson(o.jsonPath, {{"organ", o.organ},
+                           {"lattice", lattice},
+                           {"grasps", grasps},
+                           {"samples", samples},
+                           {"timing", timing},
+                           {"non_finite_steps", nonFinite}});
+  }
+  if (!o.latticePath.empty()) {
+    if (lastDump.is_null()) {
+      std::fprintf(stderr, "palpa: no grasp took place, so there is no lattice to dump\n");
+      return 1;
+    }
+    writeJson(o.latticePath, lastDump);
+  }
+  return nonFinite > 0 ? 3 : 0;
+}
+
+}  // namespace
+
+Action addSimulateCommand(CLI::App& app) {
+  CLI::App* cmd = app.add_subcommand(
+      "simulate", "Step a scripted stylus trajectory through the grasp model at 1 kHz");
+  auto o = std::make_shared<SimulateOptions>();
+  cmd->add_option("--organ", o->organ, "sphere, cube, or a mesh file (.obj .stl .ply .vtk .vtp)")
+      ->capture_default_str();
+  cmd->add_option("--resolution", o->resolution, "divisions per cube-face edge of built-in shapes")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 2000));
+  cmd->add_option("--trajectory", o->trajectory, "CSV: t,x,y,z,qw,qx,qy,qz,button")->required();
+  cmd->add_option("--cell-size", o->grasp.cellSize_mm, "lattice cell edge L [mm]")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--cells", o->grasp.cells, "n, for an n x n x n region")
+      ->capture_default_str()
+      ->check(CLI::Range(2, 64));
+  cmd->add_option("--E", o->grasp.youngsModulus_kPa, "Young's modulus [kPa]")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--r0", o->grasp.r0_mm, "finger reach r0 of the coupling springs [mm]")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--alpha", o->grasp.alpha, "coupling constant alpha [kg/(s^2 mm^3)]")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--density", o->grasp.density_kgpmm3, "tissue density [kg/mm^3]")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--damping", o->grasp.solver.damping_per_s, "mass damping [1/s]")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--capture", o->grasp.captureDistance_mm, "capture distance [mm]")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--calibration", o->grasp.calibration, "spring constant from E")
+      ->transform(CLI::CheckedTransformer(
+          std::map<std::string, core::Calibration>{{"lattice", core::Calibration::Lattice},
+                                                   {"paper", core::Calibration::Paper}},
+          CLI::ignore_case))
+      ->default_str("lattice");
+  cmd->add_option("--selection", o->grasp.selection, "how the surface region is chosen")
+      ->transform(CLI::CheckedTransformer(
+          std::map<std::string, core::SelectionMode>{{"walk", core::SelectionMode::Walk},
+                                                     {"distance", core::SelectionMode::Distance}},
+          CLI::ignore_case))
+      ->default_str("walk");
+  cmd->add_option("--release", o->grasp.release, "what the tissue does when let go")
+      ->transform(CLI::CheckedTransformer(
+          std::map<std::string, core::ReleaseMode>{{"elastic", core::ReleaseMode::Elastic},
+                                                   {"plastic", core::ReleaseMode::Plastic}},
+          CLI::ignore_case))
+      ->default_str("elastic");
+  cmd->add_option("--integrator", o->integrator, "implicit (default) or symplectic")
+      ->check(CLI::IsMember({"implicit", "symplectic"}))
+      ->capture_default_str();
+  cmd->add_option("--json", o->jsonPath, "write lattice, samples and timing as JSON");
+  cmd->add_option("--dump-lattice", o->latticePath, "write the last grasp's lattice as JSON");
+  cmd->add_flag("--quiet", o->quiet, "print nothing but errors");
+  return [o] { return runSimulate(*o); };
+}
+
+}  // namespace palpa::app

@@ -1,0 +1,17 @@
+# palpa_core: numerical heart. Eigen and threads only.
+add_library(palpa_core
+  src/triangle_mesh.cpp
+  src/procedural_shapes.cpp
+  src/geometry_kernels.cpp
+  src/mesh_bvh.cpp
+  src/region_select.cpp
+  src/lattice_builder.cpp
+  src/calibration.cpp
+  src/lattice_solver.cpp
+  src/finger_coupling.cpp
+  src/grasp.cpp
+)
+target_include_directories(palpa_core PUBLIC include)
+target_link_libraries(palpa_core PUBLIC Eigen3::Eigen Threads::Threads)
+# The lattice kernels are the 1 kHz path: let the compiler unroll and vectorise them.
+target_compile_options(palpa_core PRIVATE -O3)

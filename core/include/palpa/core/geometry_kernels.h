@@ -1,0 +1,25 @@
+#pragma once
+
+#include <Eigen/Core>
+
+namespace palpa::core {
+
+// Exact triangle / axis-aligned box overlap by the separating axis theorem
+// (Akenine-Moeller 2001: 3 box normals, the triangle normal, 9 edge cross products).
+// Touching counts as overlapping.
+bool triangleBoxOverlap(const Eigen::Vector3d& boxCenter, const Eigen::Vector3d& boxHalfSize,
+                        const Eigen::Vector3d& a, const Eigen::Vector3d& b,
+                        const Eigen::Vector3d& c) noexcept;
+
+// Closest point to p on triangle abc, by Voronoi regions of the vertices, edges and face
+// (Ericson, Real-Time Collision Detection, 5.1.5).
+Eigen::Vector3d closestPointOnTriangle(const Eigen::Vector3d& p, const Eigen::Vector3d& a,
+                                       const Eigen::Vector3d& b, const Eigen::Vector3d& c) noexcept;
+
+// Signed solid angle [sr] of triangle abc seen from q (Van Oosterom & Strackee 1983):
+// tan(omega / 2) = a.(b x c) / (|a||b||c| + (a.b)|c| + (b.c)|a| + (c.a)|b|), with a, b, c
+// relative to q. Positive when q sees the triangle's back (q is inside a CCW closed mesh).
+double triangleSolidAngle(const Eigen::Vector3d& q, const Eigen::Vector3d& a,
+                          const Eigen::Vector3d& b, const Eigen::Vector3d& c) noexcept;
+
+}  // namespace palpa::core

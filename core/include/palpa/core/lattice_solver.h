@@ -1,0 +1,119 @@
+#pragma once
+
+#include <Eigen/Core>
+#include <span>
+#include <vector>
+
+#include "palpa/core/lattice.h"
+
+namespace palpa::core {
+
+enum class Integrator {
+  // Backward Euler, linearised once per step (Baraff & Witkin 1998), solved by Jacobi-
+  // preconditioned conjugate gradients on the free degrees of freedom. Chosen by measurement
+  // (tests/core/solver_stability_test.cpp, tests/bench): stable at 1 ms for 1 kPa to 1 MPa
+  // and for finger jumps, and the cheapest of the stable schemes for soft tissue, where CG
+  // needs 3-6 iterations. Its fixed point is the static equilibrium.
+  ImplicitEuler,
+  // Symplectic (semi-implicit) Euler: the explicit baseline, stable only for
+  // dt < ~0.9 L / sqrt(E / rho) (method.md), kept to measure against.
+  SymplecticEuler,
+};
+
+// The CG tolerance is loose on purpose: it bounds the error of one step's velocity update,
+// not of the equilibrium (at rest the right-hand side vanishes, so the fixed point is exact),
+// and 1e-4 is far below what a hand can feel (force JND ~7-10%). It halves the iterations
+// of 1e-6 on the 16^3 benchmark.
+struct SolverSettings {
+  Integrator integrator = Integrator::ImplicitEuler;
+  double timeStep_s = 1e-3;
+  double damping_per_s = 20.0;  // mass-proportional damping c: force -c m v
+  int maxCgIterations = 200;
+  double cgTolerance = 1e-4;  // relative residual; see the note below
+};
+
+enum class StepStatus { Ok, NotConverged, NonFinite };
+
+struct StepReport {
+  StepStatus status = StepStatus::Ok;
+  int iterations = 0;
+};
+
+// Owns the lattice's dynamic state and steps it. Everything is allocated in the
+// constructor and in setCoupling(); step() allocates nothing, locks nothing and never
+// throws. Degrees of freedom are constrained per node and axis to a target position:
+// fixed nodes (all axes, at rest), the operation node (all axes, the finger), or a single
+// axis (a frictionless plate in the calibration tests).
+class LatticeSolver {
+ public:
+  LatticeSolver(const Lattice& lattice, const SolverSettings& settings);
+
+  // Constrain one axis of a node to a target [mm], or free it again.
+  void constrainAxis(int node, int axis, double target) noexcept;
+  void constrainNode(int node, const Eigen::Vector3d& target) noexcept;
+  void freeNode(int node) noexcept;
+  bool isConstrained(int node, int axis) const noexcept { return m_free(axis, node) == 0.0; }
+
+  // Zero-length springs from anchors to nodes (the finger coupling, eq. 2) [mN/mm].
+  void setCoupling(std::span<const int> nodes, std::span<const double> stiffness);
+  void clearCoupling() noexcept;
+  // 3 x #coupled anchor positions for the end of the next step [mm].
+  Eigen::Matrix3Xd& couplingAnchors() noexcept { return m_anchors; }
+  const Eigen::Matrix3Xd& couplingAnchors() const noexcept { return m_anchors; }
+  std::span<const int> couplingNodes() const noexcept { return m_couplingNodes; }
+  std::span<const double> couplingStiffness() const noexcept { return m_couplingStiffness; }
+
+  // Advances one time step.
+  StepReport step() noexcept;
+  // Newton iterations to the static equilibrium for the current targets and anchors, until
+  // the largest free force is below the tolerance [mN]. Used for references and tests.
+  StepReport solveStatic(int maxIterations, double forceTolerance_mN) noexcept;
+  // Plastic release: the current shape becomes the rest shape, velocities vanish.
+  void adoptCurrentShape() noexcept;
+
+  const Eigen::Matrix3Xd& positions() const noexcept { return m_x; }
+  const Eigen::Matrix3Xd& velocities() const noexcept { return m_v; }
+  void setPositions(const Eigen::Matrix3Xd& x) noexcept { m_x = x; }
+  int nodeCount() const noexcept { return static_cast<int>(m_x.cols()); }
+  const SolverSettings& settings() const noexcept { return m_settings; }
+
+  // Force the lattice springs exert on a node at the current positions [mN].
+  Eigen::Vector3d springForceOn(int node) const noexcept;
+  // Spring forces on every node at the current positions, 3 x #nodes [mN].
+  void springForces(Eigen::Matrix3Xd& out) const noexcept;
+  double kineticEnergy() const noexcept;    // [mN*mm = uJ]
+  double potentialEnergy() const noexcept;  // springs and coupling [mN*mm]
+  double largestStrain() const noexcept;    // max |l - l0| / l0 over springs
+
+ private:
+  // m_f, m_dir, m_transverse at the current positions; and K u into ku if given.
+  void computeForces(const Eigen::Matrix3Xd* u, Eigen::Matrix3Xd* ku) noexcept;
+  void applyStiffness(const Eigen::Matrix3Xd& u, Eigen::Matrix3Xd& y) const noexcept;  // y = K u
+  // Solves (a M + b K) u = rhs on the free DOFs by PCG; u holds the constrained values.
+  int solve(double a, double b, Eigen::Matrix3Xd& u, bool haveProduct) noexcept;
+  StepReport stepImplicit() noexcept;
+  StepReport stepSymplectic() noexcept;
+
+  SolverSettings m_settings;
+  // Springs, as structure of arrays.
+  std::vector<int> m_springI, m_springJ;
+  std::vector<double> m_stiffness;   // [mN/mm]
+  std::vector<double> m_restLength;  // [mm]
+  Eigen::Matrix3Xd m_dir;            // 3 x #springs unit directions at the last force pass
+  std::vector<double> m_transverse;  // #springs k max(0, 1 - l0/l), the PSD-clamped geometric part
+  std::vector<int> m_ownerOffsets;   // #nodes + 1: springs [o[i], o[i+1]) have first node i
+  std::vector<int> m_nodeSpringOffsets, m_nodeSprings;  // CSR: the springs at each node
+  // Nodes.
+  Eigen::VectorXd m_mass;                       // [kg]
+  Eigen::Matrix3Xd m_x, m_v, m_target, m_free;  // positions, velocities, targets, 1 = free
+  // Coupling.
+  std::vector<int> m_couplingNodes;
+  std::vector<double> m_couplingStiffness;
+  Eigen::Matrix3Xd m_anchors;
+  // Scratch, 3 x #nodes.
+  Eigen::Matrix3Xd m_f, m_u, m_r, m_z, m_p, m_q, m_diagInv;
+  Eigen::Matrix3Xd m_diagRest;  // 3 x #nodes diagonal of the springs' K at rest [mN/mm]
+  Eigen::Matrix3Xd m_diagK;     // the same plus the coupling: the preconditioner's K part
+};
+
+}  // namespace palpa::core

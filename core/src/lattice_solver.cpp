@@ -1,0 +1,366 @@
+#include "palpa/core/lattice_solver.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace palpa::core {
+namespace {
+
+// Pseudo time step of the static solve: adds M / tau^2 to K so that free rigid modes stay
+// solvable; with tau = 10 s it is ~1e-5 of a soft spring, so Newton still converges fast.
+constexpr double kStaticTau_s = 10.0;
+
+double dot(const Eigen::Matrix3Xd& a, const Eigen::Matrix3Xd& b) noexcept {
+  return (a.array() * b.array()).sum();
+}
+
+}  // namespace
+
+LatticeSolver::LatticeSolver(const Lattice& lattice, const SolverSettings& settings)
+    : m_settings(settings) {
+  const int nodes = lattice.nodeCount();
+  const int springs = static_cast<int>(lattice.springs.size());
+  m_springI.resize(springs);
+  m_springJ.resize(springs);
+  m_stiffness.resize(springs);
+  m_restLength.resize(springs);
+  m_transverse.assign(springs, 0.0);
+  m_dir.setZero(3, springs);
+  // Springs grouped by their first node, so that the hot loops keep that node's sums in
+  // registers instead of chaining loads and stores through memory.
+  std::vector<int> order(springs);
+  for (int s = 0; s < springs; ++s) order[s] = s;
+  std::stable_sort(order.begin(), order.end(),
+                   [&](int a, int b) { return lattice.springs[a].i < lattice.springs[b].i; });
+  m_ownerOffsets.assign(nodes + 1, 0);
+  for (int s = 0; s < springs; ++s) {
+    const Spring& spring = lattice.springs[order[s]];
+    m_springI[s] = spring.i;
+    m_springJ[s] = spring.j;
+    m_stiffness[s] = spring.stiffness;
+    m_restLength[s] = spring.restLength;
+    ++m_ownerOffsets[spring.i + 1];
+  }
+  for (int node = 0; node < nodes; ++node) m_ownerOffsets[node + 1] += m_ownerOffsets[node];
+  m_nodeSpringOffsets.assign(nodes + 1, 0);
+  for (int s = 0; s < springs; ++s) {
+    ++m_nodeSpringOffsets[m_springI[s] + 1];
+    ++m_nodeSpringOffsets[m_springJ[s] + 1];
+  }
+  for (int node = 0; node < nodes; ++node)
+    m_nodeSpringOffsets[node + 1] += m_nodeSpringOffsets[node];
+  m_nodeSprings.resize(m_nodeSpringOffsets[nodes]);
+  std::vector<int> fill(m_nodeSpringOffsets.begin(), m_nodeSpringOffsets.end() - 1);
+  for (int s = 0; s < springs; ++s) {
+    m_nodeSprings[fill[m_springI[s]]++] = s;
+    m_nodeSprings[fill[m_springJ[s]]++] = s;
+  }
+  m_mass = Eigen::Map<const Eigen::VectorXd>(lattice.nodeMass.data(), nodes);
+  m_x = lattice.restPositions;
+  m_v.setZero(3, nodes);
+  m_target = lattice.restPositions;
+  m_free.setOnes(3, nodes);
+  for (int node = 0; node < nodes; ++node) {
+    if (lattice.fixed[node]) constrainNode(node, lattice.restPositions.col(node));
+  }
+  for (Eigen::Matrix3Xd* m :
+       {&m_f, &m_u, &m_r, &m_z, &m_p, &m_q, &m_diagInv, &m_diagRest, &m_diagK}) {
+    m->setZero(3, nodes);
+  }
+  // The Jacobi preconditioner uses the diagonal of K at rest: k n n^T per spring. It is
+  // only a preconditioner, so it need not follow the deformation, and that saves scattering
+  // it from every spring at every step.
+  for (int s = 0; s < springs; ++s) {
+    const Eigen::Vector3d n = (m_x.col(m_springJ[s]) - m_x.col(m_springI[s])).normalized();
+    m_diagRest.col(m_springI[s]) += m_stiffness[s] * n.cwiseAbs2();
+    m_diagRest.col(m_springJ[s]) += m_stiffness[s] * n.cwiseAbs2();
+  }
+  m_diagK = m_diagRest;
+}
+
+void LatticeSolver::constrainAxis(int node, int axis, double target) noexcept {
+  m_free(axis, node) = 0.0;
+  m_target(axis, node) = target;
+}
+
+void LatticeSolver::constrainNode(int node, const Eigen::Vector3d& target) noexcept {
+  for (int axis = 0; axis < 3; ++axis) constrainAxis(node, axis, target[axis]);
+}
+
+void LatticeSolver::freeNode(int node) noexcept {
+  m_free.col(node).setOnes();
+}
+
+void LatticeSolver::setCoupling(std::span<const int> nodes, std::span<const double> stiffness) {
+  m_couplingNodes.assign(nodes.begin(), nodes.end());
+  m_couplingStiffness.assign(stiffness.begin(), stiffness.end());
+  m_anchors.resize(3, static_cast<Eigen::Index>(nodes.size()));
+  for (size_t c = 0; c < nodes.size(); ++c) m_anchors.col(c) = m_x.col(nodes[c]);
+  m_diagK = m_diagRest;
+  for (size_t c = 0; c < nodes.size(); ++c) {
+    m_diagK.col(nodes[c]) += Eigen::Vector3d::Constant(m_couplingStiffness[c]);
+  }
+}
+
+void LatticeSolver::clearCoupling() noexcept {
+  // Zero stiffness keeps the buffers, so that releasing allocates nothing.
+  std::fill(m_couplingStiffness.begin(), m_couplingStiffness.end(), 0.0);
+}
+
+void LatticeSolver::computeForces(const Eigen::Matrix3Xd* u, Eigen::Matrix3Xd* ku) noexcept {
+  m_f.setZero();
+  if (ku != nullptr) ku->setZero();
+  const int nodes = nodeCount();
+  for (int i = 0; i < nodes; ++i) {
+    const Eigen::Vector3d xi = m_x.col(i);
+    Eigen::Vector3d fi = Eigen::Vector3d::Zero();
+    Eigen::Vector3d kuI = Eigen::Vector3d::Zero();
+    for (int s = m_ownerOffsets[i]; s < m_ownerOffsets[i + 1]; ++s) {
+      const int j = m_springJ[s];
+      const Eigen::Vector3d d = m_x.col(j) - xi;
+      const double length = d.norm();
+      const double inverse = length > 1e-12 ? 1.0 / length : 0.0;
+      const double k = m_stiffness[s];
+      const double rest = m_restLength[s];
+      // Spring force on i: k (l - l0) n, toward j when stretched. Stiffness block for the
+      // relative motion: k [n n^T + max(0, 1 - l0 / l) (I - n n^T)]; the geometric part is
+      // clamped at zero under compression so that K stays positive semidefinite.
+      const Eigen::Vector3d n =
+          inverse > 0.0 ? Eigen::Vector3d(d * inverse) : Eigen::Vector3d::UnitX();
+      const Eigen::Vector3d force = (k * (length - rest)) * n;
+      const double kt = length > rest ? k * (1.0 - rest * inverse) : 0.0;
+      m_dir.col(s) = n;
+      m_transverse[s] = kt;
+      fi += force;
+      m_f.col(j) -= force;
+      if (ku != nullptr) {
+        // The first product of the solve, fused here to save a pass over the springs.
+        const Eigen::Vector3d du = u->col(i) - u->col(j);
+        const Eigen::Vector3d kdu = kt * du + ((k - kt) * n.dot(du)) * n;
+        kuI += kdu;
+        ku->col(j) -= kdu;
+      }
+    }
+    m_f.col(i) += fi;
+    if (ku != nullptr) ku->col(i) += kuI;
+  }
+  for (size_t c = 0; c < m_couplingNodes.size(); ++c) {
+    const int node = m_couplingNodes[c];
+    const double h = m_couplingStiffness[c];
+    m_f.col(node) += h * (m_anchors.col(c) - m_x.col(node));
+    if (ku != nullptr) ku->col(node) += h * u->col(node);
+  }
+}
+
+void LatticeSolver::applyStiffness(const Eigen::Matrix3Xd& u, Eigen::Matrix3Xd& y) const noexcept {
+  y.setZero();
+  const int nodes = nodeCount();
+  for (int i = 0; i < nodes; ++i) {
+    const Eigen::Vector3d ui = u.col(i);
+    Eigen::Vector3d yi = Eigen::Vector3d::Zero();
+    for (int s = m_ownerOffsets[i]; s < m_ownerOffsets[i + 1]; ++s) {
+      const int j = m_springJ[s];
+      const Eigen::Vector3d du = ui - u.col(j);
+      const Eigen::Vector3d n = m_dir.col(s);
+      const double kt = m_transverse[s];
+      const Eigen::Vector3d ku = kt * du + ((m_stiffness[s] - kt) * n.dot(du)) * n;
+      yi += ku;
+      y.col(j) -= ku;
+    }
+    y.col(i) += yi;
+  }
+  for (size_t c = 0; c < m_couplingNodes.size(); ++c) {
+    const int node = m_couplingNodes[c];
+    y.col(node) += m_couplingStiffness[c] * u.col(node);
+  }
+}
+
+int LatticeSolver::solve(double a, double b, Eigen::Matrix3Xd& u, bool haveProduct) noexcept {
+  // On entry m_r holds the right-hand side, and m_q holds K u if haveProduct.
+  // (a M + b K) u = rhs, PCG on the free DOFs.
+  const int nodes = nodeCount();
+  const double threshold = m_settings.cgTolerance * m_free.cwiseProduct(m_r).norm();
+  if (!haveProduct) applyStiffness(u, m_q);
+  for (int node = 0; node < nodes; ++node) {
+    const double am = a * m_mass[node];
+    m_r.col(node) =
+        m_free.col(node).cwiseProduct(m_r.col(node) - am * u.col(node) - b * m_q.col(node));
+    m_diagInv.col(node) =
+        m_free.col(node).cwiseQuotient(Eigen::Vector3d::Constant(am) + b * m_diagK.col(node));
+  }
+  m_z = m_diagInv.cwiseProduct(m_r);
+  m_p = m_z;
+  double rz = dot(m_r, m_z);
+  int iteration = 0;
+  for (; iteration < m_settings.maxCgIterations; ++iteration) {
+    if (m_r.norm() <= threshold) break;
+    applyStiffness(m_p, m_q);
+    for (int node = 0; node < nodes; ++node) {
+      m_q.col(node) =
+          m_free.col(node).cwiseProduct(a * m_mass[node] * m_p.col(node) + b * m_q.col(node));
+    }
+    const double pq = dot(m_p, m_q);
+    if (!(pq > 0.0)) break;
+    const double alpha = rz / pq;
+    u += alpha * m_p;
+    m_r -= alpha * m_q;
+    m_z = m_diagInv.cwiseProduct(m_r);
+    const double rzNext = dot(m_r, m_z);
+    m_p = m_z + (rzNext / rz) * m_p;
+    rz = rzNext;
+  }
+  return iteration;
+}
+
+StepReport LatticeSolver::step() noexcept {
+  const StepReport report =
+      m_settings.integrator == Integrator::ImplicitEuler ? stepImplicit() : stepSymplectic();
+  if (!m_x.allFinite() || !m_v.allFinite()) return {StepStatus::NonFinite, report.iterations};
+  return report;
+}
+
+StepReport LatticeSolver::stepImplicit() noexcept {
+  // Backward Euler with forces linearised at x:
+  //   (M (1 + dt c) + dt^2 K) v' = M v + dt f(x),   x' = x + dt v'
+  // with v' prescribed on constrained DOFs so that they land on their targets.
+  const double dt = m_settings.timeStep_s;
+  const double c = m_settings.damping_per_s;
+  const int nodes = nodeCount();
+  // Initial guess: the old velocity, and the prescribed one on constrained DOFs.
+  for (int node = 0; node < nodes; ++node) {
+    const Eigen::Vector3d prescribed = (m_target.col(node) - m_x.col(node)) / dt;
+    m_u.col(node) = m_free.col(node).cwiseProduct(m_v.col(node)) +
+                    (Eigen::Vector3d::Ones() - m_free.col(node)).cwiseProduct(prescribed);
+  }
+  computeForces(&m_u, &m_q);
+  for (int node = 0; node < nodes; ++node) {
+    m_r.col(node) = m_mass[node] * m_v.col(node) + dt * m_f.col(node);
+  }
+  StepReport report;
+  report.iterations = solve(1.0 + dt * c, dt * dt, m_u, true);
+  if (report.iterations >= m_settings.maxCgIterations) report.status = StepStatus::NotConverged;
+  m_v = m_u;
+  m_x += dt * m_v;
+  for (int node = 0; node < nodes; ++node) {
+    for (int axis = 0; axis < 3; ++axis) {
+      if (m_free(axis, node) == 0.0) m_x(axis, node) = m_target(axis, node);
+    }
+  }
+  return report;
+}
+
+StepReport LatticeSolver::stepSymplectic() noexcept {
+  const double dt = m_settings.timeStep_s;
+  const double c = m_settings.damping_per_s;
+  computeForces(nullptr, nullptr);
+  const int nodes = nodeCount();
+  for (int node = 0; node < nodes; ++node) {
+    for (int axis = 0; axis < 3; ++axis) {
+      if (m_free(axis, node) == 0.0) {
+        m_v(axis, node) = (m_target(axis, node) - m_x(axis, node)) / dt;
+        m_x(axis, node) = m_target(axis, node);
+        continue;
+      }
+      m_v(axis, node) += dt * (m_f(axis, node) / m_mass[node] - c * m_v(axis, node));
+      m_x(axis, node) += dt * m_v(axis, node);
+    }
+  }
+  return {};
+}
+
+StepReport LatticeSolver::solveStatic(int maxIterations, double forceTolerance) noexcept {
+  StepReport report;
+  const int nodes = nodeCount();
+  for (int iteration = 0; iteration < maxIterations; ++iteration) {
+    // Put constrained DOFs on their targets, then measure the free residual force.
+    for (int node = 0; node < nodes; ++node) {
+      for (int axis = 0; axis < 3; ++axis) {
+        if (m_free(axis, node) == 0.0) m_x(axis, node) = m_target(axis, node);
+      }
+    }
+    computeForces(nullptr, nullptr);
+    m_r = m_free.cwiseProduct(m_f);
+    if (m_r.cwiseAbs().maxCoeff() <= forceTolerance) {
+      m_v.setZero();
+      return report;
+    }
+    m_r = m_f;
+    m_u.setZero();
+    report.iterations += solve(1.0 / (kStaticTau_s * kStaticTau_s), 1.0, m_u, false);
+    m_x += m_u;
+    if (!m_x.allFinite()) return {StepStatus::NonFinite, report.iterations};
+  }
+  report.status = StepStatus::NotConverged;
+  return report;
+}
+
+void LatticeSolver::adoptCurrentShape() noexcept {
+  const int springs = static_cast<int>(m_springI.size());
+  for (int s = 0; s < springs; ++s) {
+    m_restLength[s] = (m_x.col(m_springJ[s]) - m_x.col(m_springI[s])).norm();
+  }
+  m_v.setZero();
+  m_target = m_x;
+}
+
+Eigen::Vector3d LatticeSolver::springForceOn(int node) const noexcept {
+  Eigen::Vector3d total = Eigen::Vector3d::Zero();
+  for (int k = m_nodeSpringOffsets[node]; k < m_nodeSpringOffsets[node + 1]; ++k) {
+    const int s = m_nodeSprings[k];
+    const int i = m_springI[s];
+    const int j = m_springJ[s];
+    const Eigen::Vector3d d = m_x.col(j) - m_x.col(i);
+    const double length = d.norm();
+    if (!(length > 0.0)) continue;
+    const Eigen::Vector3d force = (m_stiffness[s] * (length - m_restLength[s]) / length) * d;
+    total += i == node ? force : Eigen::Vector3d(-force);
+  }
+  return total;
+}
+
+void LatticeSolver::springForces(Eigen::Matrix3Xd& out) const noexcept {
+  out.setZero(3, nodeCount());
+  const int springs = static_cast<int>(m_springI.size());
+  for (int s = 0; s < springs; ++s) {
+    const Eigen::Vector3d d = m_x.col(m_springJ[s]) - m_x.col(m_springI[s]);
+    const double length = d.norm();
+    if (!(length > 0.0)) continue;
+    const Eigen::Vector3d force = (m_stiffness[s] * (length - m_restLength[s]) / length) * d;
+    out.col(m_springI[s]) += force;
+    out.col(m_springJ[s]) -= force;
+  }
+}
+
+double LatticeSolver::kineticEnergy() const noexcept {
+  double energy = 0.0;
+  for (int node = 0; node < nodeCount(); ++node) {
+    energy += 0.5 * m_mass[node] * m_v.col(node).squaredNorm();
+  }
+  return energy;
+}
+
+double LatticeSolver::potentialEnergy() const noexcept {
+  double energy = 0.0;
+  const int springs = static_cast<int>(m_springI.size());
+  for (int s = 0; s < springs; ++s) {
+    const double stretch = (m_x.col(m_springJ[s]) - m_x.col(m_springI[s])).norm() - m_restLength[s];
+    energy += 0.5 * m_stiffness[s] * stretch * stretch;
+  }
+  for (size_t c = 0; c < m_couplingNodes.size(); ++c) {
+    energy += 0.5 * m_couplingStiffness[c] *
+              (m_anchors.col(c) - m_x.col(m_couplingNodes[c])).squaredNorm();
+  }
+  return energy;
+}
+
+double LatticeSolver::largestStrain() const noexcept {
+  double strain = 0.0;
+  const int springs = static_cast<int>(m_springI.size());
+  for (int s = 0; s < springs; ++s) {
+    const double l = (m_x.col(m_springJ[s]) - m_x.col(m_springI[s])).norm();
+    strain = std::max(strain, std::abs(l - m_restLength[s]) / m_restLength[s]);
+  }
+  return strain;
+}
+
+}  // namespace palpa::core

@@ -1,0 +1,6 @@
+# palpa_haptics: devices, the servo loop, tools and safety.
+add_library(palpa_haptics
+  src/trajectory.cpp
+)
+target_include_directories(palpa_haptics PUBLIC include)
+target_link_libraries(palpa_haptics PUBLIC palpa_core)

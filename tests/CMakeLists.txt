@@ -1,0 +1,42 @@
+include(GoogleTest)
+
+# Shared test helpers: the operator-new counter and paths to ../shared.
+add_library(palpa_test_support STATIC support/alloc_counter.cpp)
+target_include_directories(palpa_test_support PUBLIC support)
+target_compile_definitions(palpa_test_support PUBLIC
+  PALPA_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared"
+  PALPA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+function(palpa_test name)
+  add_executable(${name} ${ARGN})
+  target_link_libraries(${name} PRIVATE palpa_test_support GTest::gtest_main ${PALPA_TEST_LIBS})
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+endfunction()
+
+set(PALPA_TEST_LIBS palpa_core)
+palpa_test(palpa_core_tests
+  core/geometry_kernels_test.cpp
+  core/triangle_mesh_test.cpp
+  core/mesh_bvh_test.cpp
+  core/region_select_test.cpp
+  core/lattice_test.cpp
+  core/calibration_test.cpp
+  core/lattice_solver_test.cpp
+  core/grasp_test.cpp
+  core/solver_stability_test.cpp
+)
+
+set(PALPA_TEST_LIBS palpa_haptics)
+palpa_test(palpa_haptics_tests haptics/trajectory_test.cpp)
+
+set(PALPA_TEST_LIBS palpa_organs)
+palpa_test(palpa_organs_tests organs/mesh_loader_test.cpp)
+
+set(PALPA_TEST_LIBS "")
+palpa_test(palpa_app_tests app/simulate_command_test.cpp)
+target_compile_definitions(palpa_app_tests PRIVATE PALPA_BINARY="$<TARGET_FILE:palpa>")
+target_link_libraries(palpa_app_tests PRIVATE nlohmann_json::nlohmann_json Eigen3::Eigen)
+add_dependencies(palpa_app_tests palpa)
+
+add_executable(palpa_core_bench bench/core_bench.cpp)
+target_link_libraries(palpa_core_bench PRIVATE palpa_core benchmark::benchmark)

@@ -1,0 +1,238 @@
+// `palpa simulate` end to end: the binary, its files and its exit codes.
+#include <gtest/gtest.h>
+
+#include <Eigen/Dense>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+struct Result {
+  int exitCode = -1;
+  std::string output;  // stdout and stderr
+};
+
+Result run(const std::string& args) {
+  const std::string command = std::string(PALPA_BINARY) + " " + args + " 2>&1";
+  Result result;
+  FILE* pipe = popen(command.c_str(), "r");
+  if (pipe == nullptr) return result;
+  char buffer[4096];
+  while (size_t n = fread(buffer, 1, sizeof buffer, pipe)) result.output.append(buffer, n);
+  const int status = pclose(pipe);
+  result.exitCode = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return result;
+}
+
+class SimulateCommand : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    m_dir = fs::temp_directory_path() /
+            ("palpa_sim_" + std::to_string(::testing::UnitTest::GetInstance()->random_seed()) +
+             "_" + ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::create_directories(m_dir);
+  }
+  void TearDown() override { fs::remove_all(m_dir); }
+
+  std::string write(const std::string& name, const std::string& text) const {
+    const fs::path p = m_dir / name;
+    std::ofstream(p) << text;
+    return p.string();
+  }
+  std::string path(const std::string& name) const { return (m_dir / name).string(); }
+
+  fs::path m_dir;
+};
+
+const char* kPull =
+    "t,x,y,z,qw,qx,qy,qz,button\n"
+    "0.0,0,0,51,1,0,0,0,1\n"
+    "0.5,0,0,56,1,0,0,0,1\n"
+    "3.0,0,0,56,1,0,0,0,1\n";
+
+json readJson(const std::string& file) {
+  std::ifstream in(file);
+  return json::parse(in);
+}
+
+TEST_F(SimulateCommand, WritesLatticeSamplesAndTiming) {
+  const std::string traj = write("pull.csv", kPull);
+  const Result r =
+      run("simulate --organ cube --trajectory " + traj + " --json " + path("out.json"));
+  ASSERT_EQ(r.exitCode, 0) << r.output;
+  const json out = readJson(path("out.json"));
+  for (const char* key : {"cells", "nodes", "springs", "fixed_nodes", "cell_size_mm", "build_ms"}) {
+    EXPECT_TRUE(out["lattice"].contains(key)) << key;
+  }
+  EXPECT_EQ(out["lattice"]["springs"].get<int>(), 28 * out["lattice"]["cells"].get<int>());
+  // One sample per ms while grasping: 0 to 3 s inclusive.
+  ASSERT_EQ(out["samples"].size(), 3001u);
+  EXPECT_DOUBLE_EQ(out["samples"][1]["t"].get<double>(), 0.001);
+  EXPECT_EQ(out["samples"][0]["force_mN"].size(), 3u);
+  EXPECT_EQ(out["samples"][0]["torque_mNmm"].size(), 3u);
+  EXPECT_LT(out["samples"][2000]["force_mN"][2].get<double>(), -100.0);  // pulled up, pushed down
+  for (const char* key : {"p50", "p99", "max"})
+    EXPECT_GT(out["timing"]["step_us"][key].get<double>(), 0.0);
+}
+
+// Recomputes the static force from the dumped lattice alone, with a dense Newton solve of
+// the spring energy written here from the dump's definition, and compares with the force
+// that the simulation reached after holding for 2.5 s.
+TEST_F(SimulateCommand, DumpedLatticeIsEnoughToRecomputeTheStaticForce) {
+  const std::string traj = write("pull.csv", kPull);
+  const Result r = run("simulate --organ cube --trajectory " + traj + " --json " +
+                       path("out.json") + " --dump-lattice " + path("lattice.json"));
+  ASSERT_EQ(r.exitCode, 0) << r.output;
+  const json out = readJson(path("out.json"));
+  const json dump = readJson(path("lattice.json"));
+  const int n = static_cast<int>(dump["nodes"].size());
+  Eigen::Matrix3Xd rest(3, n);
+  for (int i = 0; i < n; ++i) {
+    for (int k = 0; k < 3; ++k) rest(k, i) = dump["nodes"][i][k].get<double>();
+  }
+  const Eigen::Vector3d shift(0, 0, 5);  // the finger moved 5 mm up, no turn
+  std::vector<int> constrained(n, 0);
+  for (const auto& f : dump["fixed"]) constrained[f.get<int>()] = 1;
+  const int op = dump["operation_node"].get<int>();
+  constrained[op] = 1;
+  Eigen::Matrix3Xd x = rest;
+  x.col(op) += shift;
+  auto gradientAndHessian = [&](const Eigen::Matrix3Xd& p, Eigen::VectorXd& g, Eigen::MatrixXd& H) {
+    g.setZero(3 * n);
+    H.setZero(3 * n, 3 * n);
+    double energy = 0.0;
+    for (const auto& s : dump["springs"]) {
+      const int i = s[0].get<int>(), j = s[1].get<int>();
+      const double k = s[2].get<double>(), l0 = s[3].get<double>();
+      const Eigen::Vector3d d = p.col(j) - p.col(i);
+      const double l = d.norm();
+      const Eigen::Vector3d u = d / l;
+      energy += 0.5 * k * (l - l0) * (l - l0);
+      const Eigen::Vector3d gj = k * (l - l0) * u;
+      g.segment<3>(3 * j) += gj;
+      g.segment<3>(3 * i) -= gj;
+      const Eigen::Matrix3d block =
+          k * (u * u.transpose()) +
+          k * (1.0 - l0 / l) * (Eigen::Matrix3d::Identity() - u * u.transpose());
+      H.block<3, 3>(3 * i, 3 * i) += block;
+      H.block<3, 3>(3 * j, 3 * j) += block;
+      H.block<3, 3>(3 * i, 3 * j) -= block;
+      H.block<3, 3>(3 * j, 3 * i) -= block;
+    }
+    for (const auto& c : dump["coupling"]) {
+      const int i = c[0].get<int>();
+      const double h = c[1].get<double>();
+      const Eigen::Vector3d anchor = rest.col(i) + shift;
+      energy += 0.5 * h * (p.col(i) - anchor).squaredNorm();
+      g.segment<3>(3 * i) += h * (p.col(i) - anchor);
+      H.block<3, 3>(3 * i, 3 * i) += h * Eigen::Matrix3d::Identity();
+    }
+    return energy;
+  };
+  Eigen::VectorXd g;
+  Eigen::MatrixXd H;
+  for (int iteration = 0; iteration < 50; ++iteration) {
+    gradientAndHessian(x, g, H);
+    for (int i = 0; i < n; ++i) {
+      if (!constrained[i]) continue;
+      g.segment<3>(3 * i).setZero();
+      H.block(3 * i, 0, 3, 3 * n).setZero();
+      H.block(0, 3 * i, 3 * n, 3).setZero();
+      H.block<3, 3>(3 * i, 3 * i).setIdentity();
+    }
+    if (g.norm() < 1e-10) break;
+    const Eigen::VectorXd step = H.ldlt().solve(-g);
+    for (int i = 0; i < n; ++i) x.col(i) += step.segment<3>(3 * i);
+  }
+  ASSERT_LT(g.norm(), 1e-8);
+  // Force on the hand: coupling springs pulled by their nodes plus the springs on the op node.
+  gradientAndHessian(x, g, H);
+  Eigen::Vector3d force = g.segment<3>(3 * op);  // gradient at op = -(spring force on op)
+  force = -force;
+  for (const auto& c : dump["coupling"]) {
+    const int i = c[0].get<int>();
+    force += c[1].get<double>() * (x.col(i) - (rest.col(i) + shift));
+  }
+  const json& last = out["samples"].back()["force_mN"];
+  const Eigen::Vector3d simulated(last[0].get<double>(), last[1].get<double>(),
+                                  last[2].get<double>());
+  EXPECT_GT(force.norm(), 100.0);
+  EXPECT_LT((simulated - force).norm(), 0.01 * force.norm())
+      << simulated.transpose() << " vs " << force.transpose();
+}
+
+TEST_F(SimulateCommand, SameInputGivesIdenticalOutput) {
+  const std::string traj = write("pull.csv", kPull);
+  ASSERT_EQ(
+      run("simulate --organ sphere --quiet --trajectory " + traj + " --json " + path("a.json"))
+          .exitCode,
+      0);
+  ASSERT_EQ(
+      run("simulate --organ sphere --quiet --trajectory " + traj + " --json " + path("b.json"))
+          .exitCode,
+      0);
+  json a = readJson(path("a.json"));
+  json b = readJson(path("b.json"));
+  EXPECT_EQ(a["samples"], b["samples"]);
+}
+
+TEST_F(SimulateCommand, UnknownFlagFails) {
+  const Result r = run("simulate --trajectory x.csv --no-such-flag");
+  EXPECT_NE(r.exitCode, 0);
+  EXPECT_NE(r.output.find("no-such-flag"), std::string::npos) << r.output;
+}
+
+TEST_F(SimulateCommand, OutOfRangeValueFails) {
+  const std::string traj = write("pull.csv", kPull);
+  EXPECT_NE(run("simulate --trajectory " + traj + " --E -3").exitCode, 0);
+  EXPECT_NE(run("simulate --trajectory " + traj + " --calibration magic").exitCode, 0);
+}
+
+TEST_F(SimulateCommand, MissingTrajectoryNamesTheFile) {
+  const Result r = run("simulate --trajectory " + path("nowhere.csv"));
+  EXPECT_NE(r.exitCode, 0);
+  EXPECT_NE(r.output.find(path("nowhere.csv")), std::string::npos) << r.output;
+  EXPECT_EQ(std::count(r.output.begin(), r.output.end(), '\n'), 1) << r.output;
+}
+
+TEST_F(SimulateCommand, MalformedRowNamesFileAndLine) {
+  const std::string traj =
+      write("bad.csv", "t,x,y,z,qw,qx,qy,qz,button\n0,0,0,51,1,0,0,0,1\n0.1,0,zero,51,1,0,0,0,1\n");
+  const Result r = run("simulate --trajectory " + traj);
+  EXPECT_NE(r.exitCode, 0);
+  EXPECT_NE(r.output.find(traj + ":3"), std::string::npos) << r.output;
+}
+
+TEST_F(SimulateCommand, NonUnitQuaternionIsRejected) {
+  const std::string traj = write("q.csv", "t,x,y,z,qw,qx,qy,qz,button\n0,0,0,51,1,1,0,0,1\n");
+  const Result r = run("simulate --trajectory " + traj);
+  EXPECT_NE(r.exitCode, 0);
+  EXPECT_NE(r.output.find("unit quaternion"), std::string::npos) << r.output;
+}
+
+TEST_F(SimulateCommand, GraspOutOfReachIsReportedAndRecordsNothing) {
+  const std::string traj =
+      write("far.csv", "t,x,y,z,qw,qx,qy,qz,button\n0,0,0,80,1,0,0,0,1\n0.1,0,0,80,1,0,0,0,1\n");
+  const Result r =
+      run("simulate --organ sphere --trajectory " + traj + " --json " + path("o.json"));
+  EXPECT_EQ(r.exitCode, 0) << r.output;
+  EXPECT_NE(r.output.find("capture distance"), std::string::npos) << r.output;
+  EXPECT_EQ(readJson(path("o.json"))["samples"].size(), 0u);
+}
+
+TEST_F(SimulateCommand, UnwritableOutputFails) {
+  const std::string traj = write("pull.csv", kPull);
+  const Result r =
+      run("simulate --organ cube --trajectory " + traj + " --json /proc/palpa/out.json");
+  EXPECT_NE(r.exitCode, 0);
+  EXPECT_NE(r.output.find("/proc/palpa/out.json"), std::string::npos) << r.output;
+}
+
+}  // namespace

@@ -1,0 +1,46 @@
+#pragma once
+
+#include <Eigen/Geometry>
+
+#include "palpa/core/grasp.h"
+#include "palpa/core/procedural_shapes.h"
+
+namespace palpa::test {
+
+// The paper's cube (edge 100 mm) grasped at the centre of its top face, with a 4^3 region of
+// 10 mm cells and a 15 mm finger reach, liver-like unless told otherwise.
+struct CubeTopScene {
+  explicit CubeTopScene(double youngsModulus_kPa = 5.0, int cells = 4, double cellSize = 10.0)
+      : mesh(core::makeCube(100.0, 10)),
+        bvh(mesh),
+        grasp(bvh, settingsFor(youngsModulus_kPa, cells, cellSize)) {
+    tip.position = Eigen::Vector3d(0, 0, 51);
+    start = grasp.begin(tip);
+  }
+
+  static core::GraspSettings settingsFor(double E, int cells, double cellSize) {
+    core::GraspSettings s;
+    s.youngsModulus_kPa = E;
+    s.cells = cells;
+    s.cellSize_mm = cellSize;
+    s.r0_mm = 15.0;
+    return s;
+  }
+
+  // The tip displaced by d [mm] and turned by angle [rad] about axis.
+  core::Pose moved(const Eigen::Vector3d& d, double angle = 0.0,
+                   const Eigen::Vector3d& axis = Eigen::Vector3d::UnitZ()) const {
+    core::Pose p = tip;
+    p.position += d;
+    p.orientation = Eigen::Quaterniond(Eigen::AngleAxisd(angle, axis)) * tip.orientation;
+    return p;
+  }
+
+  core::TriangleMesh mesh;
+  core::MeshBvh bvh;
+  core::Grasp grasp;
+  core::Pose tip;
+  core::GraspStart start;
+};
+
+}  // namespace palpa::test
