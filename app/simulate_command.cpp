@@ -2,6 +2,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <map>
 #include <memory>
@@ -12,8 +13,10 @@
 #include "palpa/core/grasp.h"
 #include "palpa/core/load_error.h"
 #include "palpa/core/procedural_shapes.h"
+#include "palpa/core/surface_model.h"
 #include "palpa/haptics/trajectory.h"
 #include "palpa/organs/mesh_loader.h"
+#include "palpa/organs/mesh_writer.h"
 
 namespace palpa::app {
 namespace {
@@ -28,8 +31,19 @@ struct SimulateOptions {
   std::string integrator = "implicit";
   std::string jsonPath;
   std::string latticePath;
+  core::Interpolant interpolant = core::Interpolant::Coons;
+  std::string surfacePath;
+  int surfaceEvery_ms = 0;
   bool quiet = false;
 };
+
+// `out.vtp` and 12 -> `out_000012.vtp`.
+std::string numbered(const std::string& path, int index) {
+  const std::filesystem::path p(path);
+  char suffix[16];
+  std::snprintf(suffix, sizeof suffix, "_%06d", index);
+  return (p.parent_path() / (p.stem().string() + suffix + p.extension().string())).string();
+}
 
 core::TriangleMesh organMesh(const SimulateOptions& o) {
   if (o.organ == "sphere") return core::makeSphere(45.0, o.resolution);
@@ -91,9 +105,31 @@ int runSimulate(SimulateOptions o) {
   o.grasp.solver.integrator = o.integrator == "symplectic" ? core::Integrator::SymplecticEuler
                                                            : core::Integrator::ImplicitEuler;
   const haptics::Trajectory trajectory = haptics::Trajectory::load(o.trajectory);
-  const core::TriangleMesh mesh = organMesh(o);
-  const core::MeshBvh bvh(mesh);
-  core::Grasp grasp(bvh, o.grasp);
+  core::TriangleMesh mesh = organMesh(o);
+  auto bvh = std::make_unique<core::MeshBvh>(mesh);
+  auto grasp = std::make_unique<core::Grasp>(*bvh, o.grasp);
+  core::SurfaceModel surface(mesh);
+  core::ParallelFor pool(2);
+  core::LatticeSnapshot snapshot;
+  std::vector<double> interpNs;
+  json surfaceStats = {{"vertices", mesh.vertexCount()},
+                       {"vertices_moved", 0},
+                       {"subdivided_triangles", 0},
+                       {"interp_ns_per_vertex", 0.0}};
+  int seriesIndex = 0;
+  bool wroteFinal = false;
+  // Moves the surface to the lattice's current state, timing the interpolation.
+  auto updateSurface = [&] {
+    grasp->snapshot(snapshot);
+    const auto s0 = std::chrono::steady_clock::now();
+    surface.update(snapshot, &pool);
+    const double ns =
+        std::chrono::duration<double, std::nano>(std::chrono::steady_clock::now() - s0).count();
+    if (!surface.movedVertices().empty()) interpNs.push_back(ns / surface.movedVertices().size());
+  };
+  auto writeSurfaceTo = [&](const std::string& path) {
+    organs::writeSurface(path, surface.mesh(), surface.positions(), surface.normals());
+  };
 
   const double dt = o.grasp.solver.timeStep_s;
   const long steps = std::lround((trajectory.endTime() - trajectory.startTime()) / dt);
@@ -115,7 +151,7 @@ int runSimulate(SimulateOptions o) {
     const double t = trajectory.startTime() + static_cast<double>(k) * dt;
     const haptics::TrajectorySample input = trajectory.sample(t);
     if (input.button && !held) {
-      const core::GraspStart start = grasp.begin(input.pose);
+      const core::GraspStart start = grasp->begin(input.pose);
       held = true;
       if (start.status != core::GraspStatus::Started) {
         std::fprintf(stderr, "t = %.3f s: grasp ignored: %s (tip %.2f mm from the surface)\n", t,
@@ -125,46 +161,70 @@ int runSimulate(SimulateOptions o) {
                      start.distance_mm);
         grasps.push_back({{"t", t}, {"status", "ignored"}, {"distance_mm", start.distance_mm}});
       } else {
-        const core::Lattice& l = grasp.lattice();
+        const core::Lattice& l = grasp->lattice();
         lattice = {{"cells", l.cellCount()},
                    {"nodes", l.nodeCount()},
                    {"springs", l.laidSpringCount()},
                    {"unique_springs", l.springs.size()},
                    {"fixed_nodes", l.fixedCount()},
-                   {"coupled_nodes", grasp.coupling().nodes().size()},
+                   {"coupled_nodes", grasp->coupling().nodes().size()},
                    {"cell_size_mm", l.grid.cellSize},
                    {"spring_constant_mNpmm", l.springConstant},
                    {"effective_E_kPa", core::effectiveModulus(l.springConstant, l.grid.cellSize)},
                    {"build_ms", start.build_ms}};
+        snapshot.positions.resize(3, l.nodeCount());
+        const core::SurfaceAttach attached = surface.attach(l, start.build.marked, o.interpolant);
+        surfaceStats["vertices"] = surface.mesh().vertexCount();
+        surfaceStats["vertices_moved"] = attached.movedVertices;
+        surfaceStats["subdivided_triangles"] = attached.subdividedTriangles;
         grasps.push_back({{"t", t},
                           {"status", "started"},
-                          {"operation_point", vec(grasp.graspPose().position)},
+                          {"operation_point", vec(grasp->graspPose().position)},
                           {"whole_object", start.build.status == core::BuildStatus::WholeObject}});
         if (!o.quiet) {
           std::printf(
               "t = %.3f s: grasp at (%.1f, %.1f, %.1f) mm: %d cells, %d nodes, %d springs "
               "(%zu unique), %d fixed, built in %.2f ms\n",
-              t, grasp.graspPose().position.x(), grasp.graspPose().position.y(),
-              grasp.graspPose().position.z(), l.cellCount(), l.nodeCount(), l.laidSpringCount(),
+              t, grasp->graspPose().position.x(), grasp->graspPose().position.y(),
+              grasp->graspPose().position.z(), l.cellCount(), l.nodeCount(), l.laidSpringCount(),
               l.springs.size(), l.fixedCount(), start.build_ms);
           std::printf("      t [s]   |F| [N]   Fx [N]   Fy [N]   Fz [N]  |T| [N*mm]\n");
         }
       }
     } else if (!input.button && held) {
       held = false;
-      if (grasp.state() == core::GraspState::Holding) {
-        if (!o.latticePath.empty()) lastDump = latticeDump(grasp);
-        grasp.release();
+      if (grasp->state() == core::GraspState::Holding) {
+        if (!o.latticePath.empty()) lastDump = latticeDump(*grasp);
+        // The deformed surface at the end of the pull, before letting go.
+        updateSurface();
+        if (!o.surfacePath.empty()) {
+          writeSurfaceTo(o.surfacePath);
+          wroteFinal = true;
+        }
+        grasp->release();
+        if (o.grasp.release == core::ReleaseMode::Plastic) {
+          // The kept shape is the organ from now on: the next grasp starts from it.
+          surface.adoptCurrentShape();
+          mesh = surface.mesh();
+          bvh = std::make_unique<core::MeshBvh>(mesh);
+          grasp = std::make_unique<core::Grasp>(*bvh, o.grasp);
+        }
         if (!o.quiet) std::printf("t = %.3f s: released\n", t);
       }
     }
-    if (grasp.state() == core::GraspState::Idle) continue;
-    const bool holding = grasp.state() == core::GraspState::Holding;
+    if (grasp->state() == core::GraspState::Idle) continue;
+    const bool holding = grasp->state() == core::GraspState::Holding;
     const auto t0 = std::chrono::steady_clock::now();
-    const core::Wrench w = grasp.step(input.pose);
+    const core::Wrench w = grasp->step(input.pose);
     const auto t1 = std::chrono::steady_clock::now();
     stepMicros.push_back(std::chrono::duration<double, std::micro>(t1 - t0).count());
-    if (grasp.lastStepStatus() == core::StepStatus::NonFinite) ++nonFinite;
+    if (grasp->lastStepStatus() == core::StepStatus::NonFinite) ++nonFinite;
+    const bool relaxed = !holding && grasp->state() == core::GraspState::Idle;
+    if (relaxed || (o.surfaceEvery_ms > 0 && k % o.surfaceEvery_ms == 0)) updateSurface();
+    if (o.surfaceEvery_ms > 0 && k % o.surfaceEvery_ms == 0 && !o.surfacePath.empty()) {
+      writeSurfaceTo(numbered(o.surfacePath, seriesIndex++));
+    }
+    if (relaxed) surface.detach();
     if (!holding) continue;
     samples.push_back({{"t", t}, {"force_mN", vec(w.force)}, {"torque_mNmm", vec(w.torque)}});
     if (!o.quiet && k % 100 == 0) {
@@ -173,9 +233,12 @@ int runSimulate(SimulateOptions o) {
                   w.torque.norm() / 1000.0);
     }
   }
-  if (grasp.state() == core::GraspState::Holding && !o.latticePath.empty()) {
-    lastDump = latticeDump(grasp);
+  if (grasp->state() == core::GraspState::Holding) {
+    if (!o.latticePath.empty()) lastDump = latticeDump(*grasp);
+    updateSurface();
   }
+  if (!o.surfacePath.empty() && !wroteFinal) writeSurfaceTo(o.surfacePath);
+  if (!interpNs.empty()) surfaceStats["interp_ns_per_vertex"] = percentile(interpNs, 0.5);
   const json timing = {
       {"step_us",
        {{"p50", percentile(stepMicros, 0.5)},
@@ -195,6 +258,7 @@ int runSimulate(SimulateOptions o) {
                            {"grasps", grasps},
                            {"samples", samples},
                            {"timing", timing},
+                           {"surface", surfaceStats},
                            {"non_finite_steps", nonFinite}});
   }
   if (!o.latticePath.empty()) {
@@ -264,6 +328,18 @@ Action addSimulateCommand(CLI::App& app) {
   cmd->add_option("--integrator", o->integrator, "implicit (default) or symplectic")
       ->check(CLI::IsMember({"implicit", "symplectic"}))
       ->capture_default_str();
+  cmd->add_option("--interp", o->interpolant, "how the surface follows the lattice")
+      ->transform(CLI::CheckedTransformer(
+          std::map<std::string, core::Interpolant>{{"coons", core::Interpolant::Coons},
+                                                   {"coons-paper", core::Interpolant::CoonsPaper},
+                                                   {"trilinear", core::Interpolant::Trilinear}},
+          CLI::ignore_case))
+      ->default_str("coons");
+  cmd->add_option("--surface-out", o->surfacePath,
+                  "write the deformed surface (.vtp .obj .stl) at the end of the pull");
+  cmd->add_option("--surface-every", o->surfaceEvery_ms,
+                  "also write a numbered series, one surface every this many ms")
+      ->check(CLI::PositiveNumber);
   cmd->add_option("--json", o->jsonPath, "write lattice, samples and timing as JSON");
   cmd->add_option("--dump-lattice", o->latticePath, "write the last grasp's lattice as JSON");
   cmd->add_flag("--quiet", o->quiet, "print nothing but errors");

@@ -10,6 +10,12 @@ add_library(palpa_core
   src/lattice_solver.cpp
   src/finger_coupling.cpp
   src/grasp.cpp
+  src/hermite.cpp
+  src/node_tangents.cpp
+  src/parallel_for.cpp
+  src/region_subdivision.cpp
+  src/surface_model.cpp
+  src/surface_follower.cpp
 )
 target_include_directories(palpa_core PUBLIC include)
 target_link_libraries(palpa_core PUBLIC Eigen3::Eigen Threads::Threads)

@@ -3,6 +3,7 @@ find_package(VTK REQUIRED COMPONENTS CommonCore CommonDataModel FiltersCore Filt
              IOGeometry IOLegacy IOPLY IOXML)
 add_library(palpa_organs
   src/mesh_loader.cpp
+  src/mesh_writer.cpp
 )
 target_include_directories(palpa_organs PUBLIC include)
 target_link_libraries(palpa_organs PUBLIC palpa_core PRIVATE ${VTK_LIBRARIES})

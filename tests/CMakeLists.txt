@@ -24,6 +24,11 @@ palpa_test(palpa_core_tests
   core/lattice_solver_test.cpp
   core/grasp_test.cpp
   core/solver_stability_test.cpp
+  core/hermite_test.cpp
+  core/triple_buffer_test.cpp
+  core/region_subdivision_test.cpp
+  core/surface_model_test.cpp
+  core/surface_follower_test.cpp
 )
 
 set(PALPA_TEST_LIBS palpa_haptics)
@@ -32,7 +37,7 @@ palpa_test(palpa_haptics_tests haptics/trajectory_test.cpp)
 set(PALPA_TEST_LIBS palpa_organs)
 palpa_test(palpa_organs_tests organs/mesh_loader_test.cpp)
 
-set(PALPA_TEST_LIBS "")
+set(PALPA_TEST_LIBS palpa_organs)
 palpa_test(palpa_app_tests app/simulate_command_test.cpp)
 target_compile_definitions(palpa_app_tests PRIVATE PALPA_BINARY="$<TARGET_FILE:palpa>")
 target_link_libraries(palpa_app_tests PRIVATE nlohmann_json::nlohmann_json Eigen3::Eigen)
@@ -40,3 +45,6 @@ add_dependencies(palpa_app_tests palpa)
 
 add_executable(palpa_core_bench bench/core_bench.cpp)
 target_link_libraries(palpa_core_bench PRIVATE palpa_core benchmark::benchmark)
+
+add_executable(palpa_surface_bench bench/surface_bench.cpp)
+target_link_libraries(palpa_surface_bench PRIVATE palpa_core benchmark::benchmark)

@@ -39,6 +39,7 @@ GraspStart Grasp::begin(const Pose& tip) {
   m_lattice = std::move(lattice);
   m_graspPose.position = closest.point;
   m_graspPose.orientation = tip.orientation.normalized();
+  m_fingerOrientation = m_graspPose.orientation;
   m_tipStart = tip.position;
   m_solver = std::make_unique<LatticeSolver>(m_lattice, m_settings.solver);
   m_solver->constrainNode(m_lattice.operationNode, closest.point);
@@ -50,6 +51,12 @@ GraspStart Grasp::begin(const Pose& tip) {
   start.build_ms =
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   return start;
+}
+
+void Grasp::snapshot(LatticeSnapshot& out) const noexcept {
+  out.positions = m_solver->positions();
+  out.fingerRotation = m_fingerOrientation * m_graspPose.orientation.conjugate();
+  out.operationNodeHeld = m_state == GraspState::Holding;
 }
 
 Pose Grasp::fingerPose(const Pose& tip) const noexcept {
@@ -85,6 +92,7 @@ Wrench Grasp::settle(const Pose& tip) noexcept {
 
 Pose Grasp::placeFinger(const Pose& tip) noexcept {
   const Pose finger = fingerPose(tip);
+  m_fingerOrientation = finger.orientation;
   m_solver->constrainNode(m_lattice.operationNode, finger.position);
   m_coupling.anchors(finger, m_solver->couplingAnchors());
   return finger;

@@ -9,6 +9,8 @@
 #include <sstream>
 #include <string>
 
+#include "palpa/organs/mesh_loader.h"
+
 namespace {
 
 namespace fs = std::filesystem;
@@ -166,6 +168,36 @@ TEST_F(SimulateCommand, DumpedLatticeIsEnoughToRecomputeTheStaticForce) {
   EXPECT_GT(force.norm(), 100.0);
   EXPECT_LT((simulated - force).norm(), 0.01 * force.norm())
       << simulated.transpose() << " vs " << force.transpose();
+}
+
+TEST_F(SimulateCommand, WritesTheDeformedSurfaceAndASeries) {
+  const std::string traj = write("pull.csv", kPull);
+  for (const char* interp : {"coons", "coons-paper", "trilinear"}) {
+    const Result r = run("simulate --organ cube --quiet --interp " + std::string(interp) + " --trajectory " + traj +
+                         " --json " + path("out.json") + " --surface-out " + path("final.vtp") +
+                         " --surface-every 1000");
+    ASSERT_EQ(r.exitCode, 0) << r.output;
+    const json out = readJson(path("out.json"));
+    const json& surface = out["surface"];
+    for (const char* key : {"vertices", "vertices_moved", "subdivided_triangles", "interp_ns_per_vertex"}) {
+      EXPECT_TRUE(surface.contains(key)) << key;
+    }
+    EXPECT_GT(surface["vertices_moved"].get<int>(), 20);
+    // The built-in cube has 10 mm triangles: the 5 mm limit of 10 mm cells splits them.
+    EXPECT_GT(surface["subdivided_triangles"].get<int>(), 0);
+    const palpa::core::TriangleMesh final = palpa::organs::loadMesh(path("final.vtp"));
+    EXPECT_EQ(final.vertexCount(), surface["vertices"].get<int>());
+    // Pulled 5 mm up at the top centre: the surface there rose by most of it.
+    EXPECT_GT(final.bounds().max().z(), 53.0) << interp;
+    EXPECT_LT(final.bounds().max().z(), 55.5) << interp;
+    // Ticks 0, 1000, 2000 and 3000 of the 3 s run.
+    for (int i = 0; i < 4; ++i) {
+      char name[32];
+      std::snprintf(name, sizeof name, "final_%06d.vtp", i);
+      EXPECT_TRUE(fs::exists(path(name))) << name;
+    }
+  }
+  EXPECT_NE(run("simulate --trajectory " + traj + " --interp bicubic").exitCode, 0);
 }
 
 TEST_F(SimulateCommand, SameInputGivesIdenticalOutput) {

@@ -317,19 +317,20 @@ TEST_F(MeshLoaderFiles, VtpCubeOfQuads) {
 }
 
 TEST_F(MeshLoaderFiles, IndexedFormatsRoundTripASphere) {
-  // 12 * 6^2 triangles over 6 * 6^2 + 2 vertices, written with 17 digits. OBJ keeps double
-  // precision; VTK's PLY and legacy readers keep single precision (relative 6e-8).
+  // 12 * 6^2 triangles over 6 * 6^2 + 2 vertices, written with 17 digits. OBJ and legacy
+  // VTK keep double precision; VTK's PLY reader stores floats (relative error 6e-8).
   const TriangleMesh sphere = core::makeSphere(45.0, 6);
   expectSameSurface(loadMesh(write("sphere.obj", meshObj(sphere))), sphere, 1e-12);
+  expectSameSurface(loadMesh(write("sphere.vtk", meshVtk(sphere))), sphere, 1e-12);
   expectSameSurface(loadMesh(write("sphere.ply", meshPly(sphere))), sphere, 1e-6);
-  expectSameSurface(loadMesh(write("sphere.vtk", meshVtk(sphere))), sphere, 1e-6);
   // And the sphere is a sphere: within 3 % of 4 pi r^2 at this coarse resolution.
   const TriangleMesh loaded = loadMesh(write("sphere2.obj", meshObj(sphere)));
   EXPECT_NEAR(loaded.surfaceArea(), 4 * M_PI * 45 * 45, 0.03 * 4 * M_PI * 45 * 45);
 }
 
 TEST_F(MeshLoaderFiles, AsciiStlSoupIsWelded) {
-  // The soup has 3 vertices per triangle; merged, it is the closed sphere again.
+  // The soup has 3 vertices per triangle; merged, it is the closed sphere again. VTK's STL
+  // reader stores floats (relative error 6e-8).
   const TriangleMesh sphere = core::makeSphere(45.0, 6);
   expectSameSurface(loadMesh(write("sphere.stl", asciiStl(sphere))), sphere, 1e-6);
 }
@@ -363,10 +364,10 @@ TEST(MeshLoaderSharedMeshes, BinaryStlBunny) {
   ASSERT_NEAR(static_cast<double>(declared), 2700.0, 100.0);
   const TriangleMesh bunny = loadMesh(path);
   EXPECT_EQ(bunny.triangleCount(), static_cast<int>(declared));
-  // An STL is a soup; welded, the vertices are shared by about six triangles each (Euler:
-  // V ~ F / 2 for a closed surface), far fewer than the soup's 3 F.
-  EXPECT_LT(bunny.vertexCount(), bunny.triangleCount());
-  EXPECT_GT(bunny.surfaceArea(), 0.0);
+  // An STL is a soup of 3 F corners. Welded, this bunny is a closed surface of genus 0, so
+  // Euler's V - E + F = 2 with E = 3 F / 2 gives V = F / 2 + 2.
+  EXPECT_TRUE(bunny.isClosed());
+  EXPECT_EQ(bunny.vertexCount(), bunny.triangleCount() / 2 + 2);
 }
 
 TEST(MeshLoaderSharedMeshes, SimpleThinCubeIsTheBoxInTheFile) {
@@ -491,10 +492,12 @@ TEST_F(MeshLoaderFiles, ObjWithMalformedNumber) {
 }
 
 TEST_F(MeshLoaderFiles, NanCoordinateInOtherFormats) {
-  // The cube with one corner at NaN: the PLY and legacy VTK readers pass NaN through.
+  // The cube with one corner at NaN. VTK's PLY reader passes the NaN on; merging points
+  // would then drop that corner and its triangles, leaving an open box.
   std::string ply = cubePly();
   ply.replace(ply.find("50 50 50\n"), 9, "50 50 nan\n");
-  expectLoadError(write("nan.ply", ply));
+  expectLoadError(write("nan.ply", ply), "finite");
+  // The legacy reader stops at the NaN, so the message is about the missing triangles.
   std::string vtk = cubeVtk();
   vtk.replace(vtk.find("50 50 50\n"), 9, "50 50 nan\n");
   expectLoadError(write("nan.vtk", vtk));

@@ -5,39 +5,62 @@
 #include <new>
 
 namespace {
+
 std::atomic<std::size_t> g_allocations{0};
-}
 
-namespace palpa::test {
-std::size_t allocationCount() {
-  return g_allocations.load(std::memory_order_relaxed);
-}
-}  // namespace palpa::test
-
-// Counting replacements of the global allocation functions. Every other form of operator
-// new (nothrow, array) forwards to these by default.
-void* operator new(std::size_t size) {
+void* allocate(std::size_t size) {
   g_allocations.fetch_add(1, std::memory_order_relaxed);
-  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
-  throw std::bad_alloc();
+  return std::malloc(size == 0 ? 1 : size);
 }
 
-void* operator new(std::size_t size, std::align_val_t align) {
+void* allocateAligned(std::size_t size, std::align_val_t align) {
   g_allocations.fetch_add(1, std::memory_order_relaxed);
   const std::size_t a = static_cast<std::size_t>(align);
-  if (void* p = std::aligned_alloc(a, (size + a - 1) / a * a)) return p;
-  throw std::bad_alloc();
+  return std::aligned_alloc(a, (size + a - 1) / a * a);
 }
 
-void operator delete(void* p) noexcept {
-  std::free(p);
+}  // namespace
+
+namespace palpa::test {
+std::size_t allocationCount() { return g_allocations.load(std::memory_order_relaxed); }
+}  // namespace palpa::test
+
+// Counting replacements of every form of the global allocation functions, all on malloc and
+// free, so that no form (with AddressSanitizer's own among them) pairs with another's.
+void* operator new(std::size_t size) {
+  if (void* p = allocate(size)) return p;
+  throw std::bad_alloc();
 }
-void operator delete(void* p, std::size_t) noexcept {
-  std::free(p);
+void* operator new[](std::size_t size) {
+  if (void* p = allocate(size)) return p;
+  throw std::bad_alloc();
 }
-void operator delete(void* p, std::align_val_t) noexcept {
-  std::free(p);
+void* operator new(std::size_t size, const std::nothrow_t&) noexcept { return allocate(size); }
+void* operator new[](std::size_t size, const std::nothrow_t&) noexcept { return allocate(size); }
+void* operator new(std::size_t size, std::align_val_t align) {
+  if (void* p = allocateAligned(size, align)) return p;
+  throw std::bad_alloc();
 }
-void operator delete(void* p, std::size_t, std::align_val_t) noexcept {
-  std::free(p);
+void* operator new[](std::size_t size, std::align_val_t align) {
+  if (void* p = allocateAligned(size, align)) return p;
+  throw std::bad_alloc();
 }
+void* operator new(std::size_t size, std::align_val_t align, const std::nothrow_t&) noexcept {
+  return allocateAligned(size, align);
+}
+void* operator new[](std::size_t size, std::align_val_t align, const std::nothrow_t&) noexcept {
+  return allocateAligned(size, align);
+}
+
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete[](void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+void operator delete(void* p, const std::nothrow_t&) noexcept { std::free(p); }
+void operator delete[](void* p, const std::nothrow_t&) noexcept { std::free(p); }
+void operator delete(void* p, std::align_val_t) noexcept { std::free(p); }
+void operator delete[](void* p, std::align_val_t) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
+void operator delete[](void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
+void operator delete(void* p, std::align_val_t, const std::nothrow_t&) noexcept { std::free(p); }
+void operator delete[](void* p, std::align_val_t, const std::nothrow_t&) noexcept { std::free(p); }

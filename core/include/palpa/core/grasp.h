@@ -6,6 +6,7 @@
 #include "palpa/core/calibration.h"
 #include "palpa/core/finger_coupling.h"
 #include "palpa/core/lattice_builder.h"
+#include "palpa/core/lattice_snapshot.h"
 #include "palpa/core/lattice_solver.h"
 #include "palpa/core/pose.h"
 
@@ -69,6 +70,9 @@ class Grasp {
   LatticeSolver& solver() noexcept { return *m_solver; }
   const FingerCoupling& coupling() const noexcept { return m_coupling; }
   const GraspSettings& settings() const noexcept { return m_settings; }
+  // Copies the node positions and the finger's rotation since grasp start into `out`, whose
+  // positions must already have #nodes columns (no allocation then).
+  void snapshot(LatticeSnapshot& out) const noexcept;
   // The finger pose for a tip pose, after begin().
   Pose fingerPose(const Pose& tip) const noexcept;
   const Pose& graspPose() const noexcept { return m_graspPose; }
@@ -85,7 +89,8 @@ class Grasp {
   Lattice m_lattice;
   std::unique_ptr<LatticeSolver> m_solver;
   FingerCoupling m_coupling;
-  Pose m_graspPose;  // (p0, q0)
+  Pose m_graspPose;                                                         // (p0, q0)
+  Eigen::Quaterniond m_fingerOrientation = Eigen::Quaterniond::Identity();  // at the last step
   Eigen::Vector3d m_tipStart = Eigen::Vector3d::Zero();
   int m_relaxedTicks = 0;
 };

@@ -1,0 +1,23 @@
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <vector>
+
+namespace palpa::core {
+
+struct SubdivisionReport {
+  int splitEdges = 0;
+  int addedTriangles = 0;
+};
+
+// Paper sec. 4: triangles larger than the cells cannot follow the lattice, so before
+// embedding, every edge of a marked triangle longer than maxEdge [mm] is split at its
+// midpoint, longest first, until none is. Each triangle on a split edge is split with it
+// (marked or not), which keeps the mesh conforming and manifold; the rest of the mesh is left
+// as it was. New triangles are appended and inherit their parent's mark.
+SubdivisionReport subdivideRegion(std::vector<Eigen::Vector3d>& positions,
+                                  std::vector<Eigen::Vector3i>& triangles,
+                                  std::vector<std::uint8_t>& marked, double maxEdge_mm);
+
+}  // namespace palpa::core

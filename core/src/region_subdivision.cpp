@@ -1,0 +1,70 @@
+#include "palpa/core/region_subdivision.h"
+
+#include <algorithm>
+#include <queue>
+#include <tuple>
+
+namespace palpa::core {
+
+SubdivisionReport subdivideRegion(std::vector<Eigen::Vector3d>& positions,
+                                  std::vector<Eigen::Vector3i>& triangles,
+                                  std::vector<std::uint8_t>& marked, double maxEdge) {
+  SubdivisionReport report;
+  const double limit = maxEdge * maxEdge;
+  using Edge = std::tuple<double, int, int>;  // squared length, endpoints
+  std::priority_queue<Edge> queue;
+  auto offer = [&](int a, int b) {
+    const double l = (positions[a] - positions[b]).squaredNorm();
+    if (l > limit) queue.emplace(l, std::min(a, b), std::max(a, b));
+  };
+  for (size_t t = 0; t < triangles.size(); ++t) {
+    if (!marked[t]) continue;
+    for (int c = 0; c < 3; ++c) offer(triangles[t][c], triangles[t][(c + 1) % 3]);
+  }
+  if (queue.empty()) return report;
+
+  std::vector<std::vector<int>> around(positions.size());  // vertex -> triangles
+  for (size_t t = 0; t < triangles.size(); ++t) {
+    for (int c = 0; c < 3; ++c) around[triangles[t][c]].push_back(static_cast<int>(t));
+  }
+  std::vector<int> onEdge;
+  while (!queue.empty()) {
+    const auto [length, a, b] = queue.top();
+    queue.pop();
+    onEdge.clear();
+    for (const int t : around[a]) {
+      const Eigen::Vector3i& tri = triangles[t];
+      if (tri[0] == b || tri[1] == b || tri[2] == b) onEdge.push_back(t);
+    }
+    if (onEdge.empty()) continue;  // already split from its other side
+    const int m = static_cast<int>(positions.size());
+    positions.push_back(0.5 * (positions[a] + positions[b]));
+    around.emplace_back();
+    ++report.splitEdges;
+    for (const int t : onEdge) {
+      // Rotate so that the split edge is (v0, v1) in the triangle's own winding.
+      Eigen::Vector3i tri = triangles[t];
+      while (!((tri[0] == a && tri[1] == b) || (tri[0] == b && tri[1] == a))) {
+        tri = Eigen::Vector3i(tri[1], tri[2], tri[0]);
+      }
+      const int v0 = tri[0], v1 = tri[1], c = tri[2];
+      const int child = static_cast<int>(triangles.size());
+      triangles[t] = Eigen::Vector3i(v0, m, c);
+      triangles.emplace_back(m, v1, c);
+      marked.push_back(marked[t]);
+      ++report.addedTriangles;
+      std::replace(around[v1].begin(), around[v1].end(), t, child);
+      around[c].push_back(child);
+      around[m].push_back(t);
+      around[m].push_back(child);
+      if (marked[t]) {
+        offer(v0, m);
+        offer(m, c);
+        offer(m, v1);
+      }
+    }
+  }
+  return report;
+}
+
+}  // namespace palpa::core

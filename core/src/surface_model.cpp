@@ -1,0 +1,216 @@
+#include "palpa/core/surface_model.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+
+#include "palpa/core/region_subdivision.h"
+
+namespace palpa::core {
+namespace {
+
+// Parameters within this of a cell face count as on it [in units of L].
+constexpr double kOnFace = 1e-9;
+
+Eigen::Matrix3Xd allVertexNormals(const TriangleMesh& mesh, const Eigen::Matrix3Xd& x) {
+  Eigen::Matrix3Xd normals = Eigen::Matrix3Xd::Zero(3, mesh.vertexCount());
+  for (int t = 0; t < mesh.triangleCount(); ++t) {
+    const Eigen::Vector3i tri = mesh.triangles().col(t);
+    const Eigen::Vector3d n = (x.col(tri[1]) - x.col(tri[0])).cross(x.col(tri[2]) - x.col(tri[0]));
+    for (int c = 0; c < 3; ++c) normals.col(tri[c]) += n;
+  }
+  for (int v = 0; v < mesh.vertexCount(); ++v) {
+    const double length = normals.col(v).norm();
+    if (length > 0.0) normals.col(v) /= length;
+  }
+  return normals;
+}
+
+}  // namespace
+
+SurfaceModel::SurfaceModel(TriangleMesh mesh)
+    : m_mesh(std::move(mesh)),
+      m_positions(m_mesh.positions()),
+      m_normals(allVertexNormals(m_mesh, m_positions)) {}
+
+SurfaceAttach SurfaceModel::attach(const Lattice& lattice, std::span<const int> markedTriangles,
+                                   Interpolant interpolant, bool subdivide) {
+  SurfaceAttach report;
+  m_interpolant = interpolant;
+  // Work on the current shape: after a plastic release it is the rest of the next grasp.
+  std::vector<Eigen::Vector3d> points(m_mesh.vertexCount());
+  for (int v = 0; v < m_mesh.vertexCount(); ++v) points[v] = m_positions.col(v);
+  std::vector<Eigen::Vector3i> tris(m_mesh.triangleCount());
+  for (int t = 0; t < m_mesh.triangleCount(); ++t) tris[t] = m_mesh.triangles().col(t);
+  std::vector<std::uint8_t> marked(tris.size(), 0);
+  for (const int t : markedTriangles) marked[t] = 1;
+  if (subdivide) {
+    const SubdivisionReport split =
+        subdivideRegion(points, tris, marked, 0.5 * lattice.grid.cellSize);
+    report.splitEdges = split.splitEdges;
+    report.subdividedTriangles = split.addedTriangles;
+  }
+  if (report.splitEdges > 0 || m_positions.cols() != static_cast<Eigen::Index>(points.size()) ||
+      !m_positions.isApprox(m_mesh.positions(), 0.0)) {
+    Eigen::Matrix3Xd p(3, points.size());
+    for (size_t v = 0; v < points.size(); ++v) p.col(v) = points[v];
+    Eigen::Matrix3Xi t(3, tris.size());
+    for (size_t k = 0; k < tris.size(); ++k) t.col(k) = tris[k];
+    m_mesh = TriangleMesh(std::move(p), std::move(t));
+    m_positions = m_mesh.positions();
+    m_normals = allVertexNormals(m_mesh, m_positions);
+  }
+
+  // Embedding, eq. (3). Lattice cells by grid cell.
+  const RegionGrid& grid = lattice.grid;
+  std::vector<int> cellOfGrid(grid.cellCount(), -1);
+  for (int c = 0; c < lattice.cellCount(); ++c) cellOfGrid[grid.cellId(lattice.cellGrid[c])] = c;
+  std::vector<std::uint8_t> inRegion(m_mesh.vertexCount(), 0);
+  for (size_t t = 0; t < tris.size(); ++t) {
+    if (!marked[t]) continue;
+    for (int c = 0; c < 3; ++c) inRegion[tris[t][c]] = 1;
+  }
+  std::vector<std::pair<int, int>> byCell;  // (cell, vertex)
+  std::vector<Eigen::Vector3d> params;
+  for (int v = 0; v < m_mesh.vertexCount(); ++v) {
+    if (!inRegion[v]) continue;
+    const Eigen::Vector3d u = (m_positions.col(v) - grid.origin) / grid.cellSize;
+    // The cell below u, or one beside it where u lies on a face and that one is absent.
+    Eigen::Vector3i base;
+    Eigen::Vector3i alternative;
+    for (int k = 0; k < 3; ++k) {
+      base[k] = static_cast<int>(std::floor(u[k]));
+      const double frac = u[k] - base[k];
+      alternative[k] =
+          frac < kOnFace ? base[k] - 1 : (frac > 1.0 - kOnFace ? base[k] + 1 : base[k]);
+    }
+    int found = -1;
+    Eigen::Vector3i chosen;
+    for (int combo = 0; combo < 8 && found < 0; ++combo) {
+      Eigen::Vector3i c;
+      for (int k = 0; k < 3; ++k) c[k] = (combo >> k) & 1 ? alternative[k] : base[k];
+      if (c.minCoeff() < 0 || c.maxCoeff() >= grid.cells) continue;
+      found = cellOfGrid[grid.cellId(c)];
+      chosen = c;
+    }
+    if (found < 0) continue;
+    byCell.emplace_back(found, v);
+    params.push_back((u - chosen.cast<double>()).cwiseMax(0.0).cwiseMin(1.0));
+  }
+  std::vector<int> order(byCell.size());
+  std::iota(order.begin(), order.end(), 0);
+  std::sort(order.begin(), order.end(), [&](int a, int b) { return byCell[a] < byCell[b]; });
+  const size_t moved = order.size();
+  m_moved.resize(moved);
+  m_cell.resize(moved);
+  for (std::vector<double>* a : {&m_r, &m_s, &m_t, &m_x, &m_y, &m_z}) a->assign(moved, 0.0);
+  m_runStart.clear();
+  for (size_t k = 0; k < moved; ++k) {
+    m_cell[k] = byCell[order[k]].first;
+    m_moved[k] = byCell[order[k]].second;
+    m_r[k] = params[order[k]].x();
+    m_s[k] = params[order[k]].y();
+    m_t[k] = params[order[k]].z();
+    if (k == 0 || m_cell[k] != m_cell[k - 1]) m_runStart.push_back(static_cast<int>(k));
+  }
+  m_runStart.push_back(static_cast<int>(moved));
+  // Normals change on the moved vertices and on their neighbours.
+  std::vector<std::uint8_t> touched(m_mesh.vertexCount(), 0);
+  for (const int v : m_moved) {
+    for (const int t : m_mesh.trianglesOfVertex(v)) {
+      for (int c = 0; c < 3; ++c) touched[m_mesh.triangles()(c, t)] = 1;
+    }
+  }
+  m_normalVertices.clear();
+  std::vector<std::uint8_t> aroundTriangle(m_mesh.triangleCount(), 0);
+  for (int v = 0; v < m_mesh.vertexCount(); ++v) {
+    if (!touched[v]) continue;
+    m_normalVertices.push_back(v);
+    for (const int t : m_mesh.trianglesOfVertex(v)) aroundTriangle[t] = 1;
+  }
+  m_normalTriangles.clear();
+  for (int t = 0; t < m_mesh.triangleCount(); ++t) {
+    if (aroundTriangle[t]) m_normalTriangles.push_back(t);
+  }
+  m_faceNormals.setZero(3, m_mesh.triangleCount());
+  m_cellNodes = lattice.cellNodes;
+  m_tangents = NodeTangents(lattice);
+  m_nodes = lattice.restPositions;
+  report.movedVertices = static_cast<int>(m_moved.size());
+  return report;
+}
+
+void SurfaceModel::gather(int cell, CellCorners& out) const noexcept {
+  for (int c = 0; c < 8; ++c) {
+    const int node = m_cellNodes[cell][c];
+    out.p[c] = m_nodes.col(node);
+    out.r[c] = m_tangents.along(0).col(node);
+    out.s[c] = m_tangents.along(1).col(node);
+    out.t[c] = m_tangents.along(2).col(node);
+  }
+}
+
+Eigen::Vector3d SurfaceModel::evaluate(int cell, const Eigen::Vector3d& rst) const noexcept {
+  CellCorners corners;
+  gather(cell, corners);
+  return interpolate(m_interpolant, corners, rst);
+}
+
+void SurfaceModel::update(const LatticeSnapshot& snapshot, ParallelFor* pool) {
+  if (m_moved.empty()) return;
+  m_nodes = snapshot.positions;
+  m_tangents.update(m_nodes, snapshot.fingerRotation, snapshot.operationNodeHeld);
+  const int runs = static_cast<int>(m_runStart.size()) - 1;
+  const int triangles = static_cast<int>(m_normalTriangles.size());
+  const int around = static_cast<int>(m_normalVertices.size());
+  if (pool != nullptr) {
+    pool->run(runs, [this](int b, int e) { interpolateRuns(b, e); });
+    pool->run(triangles, [this](int b, int e) { faceNormals(b, e); });
+    pool->run(around, [this](int b, int e) { vertexNormals(b, e); });
+  } else {
+    interpolateRuns(0, runs);
+    faceNormals(0, triangles);
+    vertexNormals(0, around);
+  }
+}
+
+void SurfaceModel::interpolateRuns(int begin, int end) noexcept {
+  CellCorners corners;
+  for (int run = begin; run < end; ++run) {
+    const int first = m_runStart[run];
+    const int count = m_runStart[run + 1] - first;
+    gather(m_cell[first], corners);
+    interpolateMany(m_interpolant, corners, &m_r[first], &m_s[first], &m_t[first], count,
+                    &m_x[first], &m_y[first], &m_z[first]);
+    for (int k = first; k < first + count; ++k) {
+      m_positions.col(m_moved[k]) = Eigen::Vector3d(m_x[k], m_y[k], m_z[k]);
+    }
+  }
+}
+
+void SurfaceModel::faceNormals(int begin, int end) noexcept {
+  for (int k = begin; k < end; ++k) {
+    const int t = m_normalTriangles[k];
+    const Eigen::Vector3d a = m_positions.col(m_mesh.triangles()(0, t));
+    const Eigen::Vector3d b = m_positions.col(m_mesh.triangles()(1, t));
+    const Eigen::Vector3d c = m_positions.col(m_mesh.triangles()(2, t));
+    m_faceNormals.col(t) = (b - a).cross(c - a);
+  }
+}
+
+void SurfaceModel::vertexNormals(int begin, int end) noexcept {
+  for (int k = begin; k < end; ++k) {
+    const int v = m_normalVertices[k];
+    Eigen::Vector3d n = Eigen::Vector3d::Zero();
+    for (const int t : m_mesh.trianglesOfVertex(v)) n += m_faceNormals.col(t);
+    const double length = n.norm();
+    m_normals.col(v) = length > 0.0 ? Eigen::Vector3d(n / length) : n;
+  }
+}
+
+void SurfaceModel::adoptCurrentShape() {
+  m_mesh = TriangleMesh(m_positions, m_mesh.triangles());
+  m_moved.clear();
+}
+
+}  // namespace palpa::core
