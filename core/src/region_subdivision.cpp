@@ -4,12 +4,20 @@
 #include <queue>
 #include <tuple>
 
+#include "palpa/core/geometry_kernels.h"
+
 namespace palpa::core {
 
 SubdivisionReport subdivideRegion(std::vector<Eigen::Vector3d>& positions,
                                   std::vector<Eigen::Vector3i>& triangles,
-                                  std::vector<std::uint8_t>& marked, double maxEdge) {
+                                  std::vector<std::uint8_t>& marked, double maxEdge,
+                                  const Eigen::AlignedBox3d& region) {
   SubdivisionReport report;
+  const Eigen::Vector3d center = region.center();
+  const Eigen::Vector3d half = 0.5 * region.sizes() + Eigen::Vector3d::Constant(1e-9);
+  auto inRegion = [&](const Eigen::Vector3i& tri) {
+    return triangleBoxOverlap(center, half, positions[tri[0]], positions[tri[1]], positions[tri[2]]);
+  };
   const double limit = maxEdge * maxEdge;
   using Edge = std::tuple<double, int, int>;  // squared length, endpoints
   std::priority_queue<Edge> queue;
@@ -49,9 +57,11 @@ SubdivisionReport subdivideRegion(std::vector<Eigen::Vector3d>& positions,
       }
       const int v0 = tri[0], v1 = tri[1], c = tri[2];
       const int child = static_cast<int>(triangles.size());
+      const bool wasMarked = marked[t] != 0;
       triangles[t] = Eigen::Vector3i(v0, m, c);
       triangles.emplace_back(m, v1, c);
-      marked.push_back(marked[t]);
+      marked[t] = wasMarked && inRegion(triangles[t]);
+      marked.push_back(wasMarked && inRegion(triangles[child]));
       ++report.addedTriangles;
       std::replace(around[v1].begin(), around[v1].end(), t, child);
       around[c].push_back(child);
@@ -60,7 +70,11 @@ SubdivisionReport subdivideRegion(std::vector<Eigen::Vector3d>& positions,
       if (marked[t]) {
         offer(v0, m);
         offer(m, c);
+      }
+      if (marked[child]) {
         offer(m, v1);
+        offer(m, c);
+        offer(v1, c);
       }
     }
   }

@@ -46,7 +46,7 @@ SurfaceAttach SurfaceModel::attach(const Lattice& lattice, std::span<const int> 
   for (const int t : markedTriangles) marked[t] = 1;
   if (subdivide) {
     const SubdivisionReport split =
-        subdivideRegion(points, tris, marked, 0.5 * lattice.grid.cellSize);
+        subdivideRegion(points, tris, marked, 0.5 * lattice.grid.cellSize, lattice.grid.box());
     report.splitEdges = split.splitEdges;
     report.subdividedTriangles = split.addedTriangles;
   }

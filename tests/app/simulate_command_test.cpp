@@ -173,13 +173,14 @@ TEST_F(SimulateCommand, DumpedLatticeIsEnoughToRecomputeTheStaticForce) {
 TEST_F(SimulateCommand, WritesTheDeformedSurfaceAndASeries) {
   const std::string traj = write("pull.csv", kPull);
   for (const char* interp : {"coons", "coons-paper", "trilinear"}) {
-    const Result r = run("simulate --organ cube --quiet --interp " + std::string(interp) + " --trajectory " + traj +
-                         " --json " + path("out.json") + " --surface-out " + path("final.vtp") +
-                         " --surface-every 1000");
+    const Result r = run("simulate --organ cube --quiet --interp " + std::string(interp) +
+                         " --trajectory " + traj + " --json " + path("out.json") +
+                         " --surface-out " + path("final.vtp") + " --surface-every 1000");
     ASSERT_EQ(r.exitCode, 0) << r.output;
     const json out = readJson(path("out.json"));
     const json& surface = out["surface"];
-    for (const char* key : {"vertices", "vertices_moved", "subdivided_triangles", "interp_ns_per_vertex"}) {
+    for (const char* key :
+         {"vertices", "vertices_moved", "subdivided_triangles", "interp_ns_per_vertex"}) {
       EXPECT_TRUE(surface.contains(key)) << key;
     }
     EXPECT_GT(surface["vertices_moved"].get<int>(), 20);

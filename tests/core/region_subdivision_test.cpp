@@ -46,7 +46,7 @@ TEST(RegionSubdivision, MarkedEdgesEndUpShortAndTheMeshStaysClosed) {
     for (int c = 0; c < 3; ++c) top = top && s.points[s.tris[t][c]].z() > 49.0;
     s.marked[t] = top;
   }
-  const SubdivisionReport report = subdivideRegion(s.points, s.tris, s.marked, 12.5);
+  const SubdivisionReport report = subdivideRegion(s.points, s.tris, s.marked, 12.5, cube.bounds());
   const TriangleMesh out = meshOf(s);
   EXPECT_GT(report.splitEdges, 0);
   EXPECT_EQ(out.triangleCount(), cube.triangleCount() + report.addedTriangles);
@@ -69,11 +69,39 @@ TEST(RegionSubdivision, MarkedEdgesEndUpShortAndTheMeshStaysClosed) {
   EXPECT_EQ(bottom, 2);
 }
 
+TEST(RegionSubdivision, OnlyTheRegionIsRefined) {
+  // A 100 mm top face, a 20 mm region at its centre: refinement stays near the region.
+  const TriangleMesh cube = makeCube(100.0, 1);
+  Soup s = soupOf(cube);
+  for (size_t t = 0; t < s.tris.size(); ++t) {
+    bool top = true;
+    for (int c = 0; c < 3; ++c) top = top && s.points[s.tris[t][c]].z() > 49.0;
+    s.marked[t] = top;
+  }
+  const Eigen::AlignedBox3d region(Eigen::Vector3d(-10, -10, 40), Eigen::Vector3d(10, 10, 60));
+  subdivideRegion(s.points, s.tris, s.marked, 2.5, region);
+  const TriangleMesh out = meshOf(s);
+  EXPECT_TRUE(out.isClosed());
+  int inside = 0, far = 0;
+  for (size_t t = 0; t < s.tris.size(); ++t) {
+    const Eigen::Vector3d c =
+        (s.points[s.tris[t][0]] + s.points[s.tris[t][1]] + s.points[s.tris[t][2]]) / 3.0;
+    if (region.contains(c)) ++inside;
+    if (c.z() > 49.0 && c.head<2>().norm() > 45.0) ++far;
+  }
+  // The region's 400 mm^2 at edges <= 2.5 mm needs over 100 triangles...
+  EXPECT_GT(inside, 100);
+  // ...while refining the whole 1e4 mm^2 face that finely would take over 3000.
+  EXPECT_LT(static_cast<int>(s.tris.size()), 2000);
+  EXPECT_LT(far, 40);
+}
+
 TEST(RegionSubdivision, FineMeshesAreLeftAlone) {
   const TriangleMesh sphere = makeSphere(45.0, 24);
   Soup s = soupOf(sphere);
   std::fill(s.marked.begin(), s.marked.end(), 1);
-  const SubdivisionReport report = subdivideRegion(s.points, s.tris, s.marked, 10.0);
+  const SubdivisionReport report =
+      subdivideRegion(s.points, s.tris, s.marked, 10.0, sphere.bounds());
   EXPECT_EQ(report.splitEdges, 0);
   EXPECT_EQ(s.tris.size(), static_cast<size_t>(sphere.triangleCount()));
 }

@@ -41,14 +41,16 @@ TEST(SurfaceFollower, FollowsAOneKilohertzProducerWithoutHoldingItUp) {
     snapshots.back().tick = static_cast<std::uint64_t>(tick);
     snapshots.publish();
     const auto t1 = std::chrono::steady_clock::now();
-    longestPublish_us = std::max(longestPublish_us, std::chrono::duration<double, std::micro>(t1 - t0).count());
+    longestPublish_us =
+        std::max(longestPublish_us, std::chrono::duration<double, std::micro>(t1 - t0).count());
     next += std::chrono::milliseconds(1);
     std::this_thread::sleep_until(next);
   }
   // Let the follower catch up with the last state, then stop it.
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(2);
   std::uint64_t shown = 0;
-  while (shown != static_cast<std::uint64_t>(ticks) && std::chrono::steady_clock::now() < deadline) {
+  while (shown != static_cast<std::uint64_t>(ticks) &&
+         std::chrono::steady_clock::now() < deadline) {
     if (follower.frames().take()) shown = follower.frames().front().tick;
     std::this_thread::sleep_for(std::chrono::milliseconds(1));
   }
@@ -65,7 +67,8 @@ TEST(SurfaceFollower, FollowsAOneKilohertzProducerWithoutHoldingItUp) {
   last.positions = grasp.lattice().restPositions;
   grasp.snapshot(last);
   reference.update(last);
-  EXPECT_LT((follower.frames().front().positions - reference.positions()).cwiseAbs().maxCoeff(), 1e-12);
+  EXPECT_LT((follower.frames().front().positions - reference.positions()).cwiseAbs().maxCoeff(),
+            1e-12);
   EXPECT_GT((reference.positions() - reference.mesh().positions()).cwiseAbs().maxCoeff(), 8.0);
 }
 

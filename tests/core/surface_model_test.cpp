@@ -8,6 +8,7 @@
 
 #include "palpa/core/grasp.h"
 #include "palpa/core/procedural_shapes.h"
+#include "surface_metrics.h"
 
 namespace palpa::core {
 namespace {
@@ -17,10 +18,10 @@ namespace {
 struct PullScene {
   PullScene(double cellSize, int cells, int resolution = 32,
             Interpolant interpolant = Interpolant::Coons, bool subdivide = true,
-            TriangleMesh shape = makeSphere(45.0, 32))
+            TriangleMesh shape = makeSphere(45.0, 32), double r0 = 0.0)
       : mesh(resolution > 0 ? makeSphere(45.0, resolution) : std::move(shape)),
         bvh(mesh),
-        grasp(bvh, settingsFor(cellSize, cells)),
+        grasp(bvh, settingsFor(cellSize, cells, r0)),
         surface(mesh) {
     tip.position = top() + Eigen::Vector3d(0, 0, 1);
     start = grasp.begin(tip);
@@ -28,11 +29,12 @@ struct PullScene {
     snapshot.positions = grasp.lattice().restPositions;
   }
 
-  static GraspSettings settingsFor(double cellSize, int cells) {
+  // r0 = 0: one and a half cells.
+  static GraspSettings settingsFor(double cellSize, int cells, double r0) {
     GraspSettings s;
     s.cellSize_mm = cellSize;
     s.cells = cells;
-    s.r0_mm = 1.5 * cellSize;
+    s.r0_mm = r0 > 0.0 ? r0 : 1.5 * cellSize;
     return s;
   }
   Eigen::Vector3d top() const { return Eigen::Vector3d(0, 0, mesh.bounds().max().z()); }
@@ -123,27 +125,12 @@ TEST(SurfaceModel, VerticesOnSharedFacesLandTheSameFromEitherCell) {
   EXPECT_GT(checked, 100);
 }
 
-// Every triangle of the region keeps its orientation: deformed and rest normals agree.
-int flippedTriangles(const PullScene& scene) {
-  const TriangleMesh& mesh = scene.surface.mesh();
-  const Eigen::Matrix3Xd& x = scene.surface.positions();
-  int flipped = 0;
-  for (int t = 0; t < mesh.triangleCount(); ++t) {
-    const Eigen::Vector3i tri = mesh.triangles().col(t);
-    const Eigen::Vector3d n0 = (mesh.vertex(tri[1]) - mesh.vertex(tri[0]))
-                                   .cross(mesh.vertex(tri[2]) - mesh.vertex(tri[0]));
-    const Eigen::Vector3d n1 = (x.col(tri[1]) - x.col(tri[0])).cross(x.col(tri[2]) - x.col(tri[0]));
-    flipped += n0.dot(n1) <= 0.0;
-  }
-  return flipped;
-}
-
 TEST(SurfaceModel, NoTriangleFlipsUnderATwentyMillimetrePull) {
   for (const auto& [cellSize, cells] : {std::pair{25.0, 4}, std::pair{100.0 / 12.0, 12}}) {
     PullScene scene(cellSize, cells, 48);
     ASSERT_EQ(scene.start.status, GraspStatus::Started);
     scene.pull(20.0);
-    EXPECT_EQ(flippedTriangles(scene), 0) << cellSize << " mm cells";
+    EXPECT_EQ(test::flippedTriangles(scene.surface), 0) << cellSize << " mm cells";
     // The grasped point did follow the finger.
     double top = -1e9;
     for (const int v : scene.surface.movedVertices())
@@ -202,33 +189,6 @@ TEST(SurfaceModel, CoonsIsSmootherThanTrilinearAcrossCellFaces) {
   EXPECT_LT(c, 0.7 * l) << "coons " << c << " rad, trilinear " << l << " rad";
 }
 
-// The largest distance between a deformed triangle's centroid and where the lattice's
-// deformation field puts that material point [mm]. Flat facets too large for the cells cut
-// the corners of the smooth field: that is the tent.
-double largestChordError(const PullScene& scene) {
-  const TriangleMesh& mesh = scene.surface.mesh();
-  const Eigen::Matrix3Xd& x = scene.surface.positions();
-  const Lattice& lattice = scene.grasp.lattice();
-  std::map<int, int> cellOfGrid;
-  for (int c = 0; c < lattice.cellCount(); ++c)
-    cellOfGrid[lattice.grid.cellId(lattice.cellGrid[c])] = c;
-  double largest = 0.0;
-  for (int t = 0; t < mesh.triangleCount(); ++t) {
-    const Eigen::Vector3i tri = mesh.triangles().col(t);
-    const Eigen::Vector3d rest =
-        (mesh.vertex(tri[0]) + mesh.vertex(tri[1]) + mesh.vertex(tri[2])) / 3.0;
-    const Eigen::Vector3d now = (x.col(tri[0]) + x.col(tri[1]) + x.col(tri[2])) / 3.0;
-    const Eigen::Vector3d u = (rest - lattice.grid.origin) / lattice.grid.cellSize;
-    const Eigen::Vector3i g(std::floor(u.x()), std::floor(u.y()), std::floor(u.z() - 1e-9));
-    if (g.minCoeff() < 0 || g.maxCoeff() >= lattice.grid.cells) continue;
-    const auto cell = cellOfGrid.find(lattice.grid.cellId(g));
-    if (cell == cellOfGrid.end()) continue;
-    const Eigen::Vector3d field = scene.surface.evaluate(cell->second, u - g.cast<double>());
-    largest = std::max(largest, (now - field).norm());
-  }
-  return largest;
-}
-
 TEST(SurfaceModel, LargeTrianglesAreSubdividedSoThatNoTentAppears) {
   // The cube with 2 x 2 quads per face: its top is 8 triangles of 50 mm legs meeting at the
   // centre, far larger than the 10 mm cells. Pulled 10 mm there.
@@ -236,8 +196,8 @@ TEST(SurfaceModel, LargeTrianglesAreSubdividedSoThatNoTentAppears) {
     PullScene scene(10.0, 4, 0, Interpolant::Coons, subdivide, makeCube(100.0, 2));
     EXPECT_EQ(scene.start.status, GraspStatus::Started);
     scene.pull(10.0);
-    EXPECT_EQ(flippedTriangles(scene), 0);
-    return std::pair{largestChordError(scene), scene.attach};
+    EXPECT_EQ(test::flippedTriangles(scene.surface), 0);
+    return std::pair{test::largestChordError(scene.grasp.lattice(), scene.surface), scene.attach};
   };
   const auto [tent, plain] = run(false);
   const auto [smooth, split] = run(true);
@@ -261,7 +221,8 @@ TEST(SurfaceModel, RigidMotionOfAllNodesMovesTheSurfaceRigidly) {
   const Eigen::Vector3d shift(-7, 3, 11);
   LatticeSnapshot moved;
   moved.positions = free.restPositions;
-  for (int n = 0; n < free.nodeCount(); ++n) moved.positions.col(n) = q * free.restPositions.col(n) + shift;
+  for (int n = 0; n < free.nodeCount(); ++n)
+    moved.positions.col(n) = q * free.restPositions.col(n) + shift;
   moved.fingerRotation = q;
   surface.update(moved);
   ASSERT_GT(surface.movedVertices().size(), 50u);
@@ -274,7 +235,8 @@ TEST(SurfaceModel, RigidMotionOfAllNodesMovesTheSurfaceRigidly) {
     // Normals turn with it where the vertex's whole one-ring moved.
     bool ringMoved = true;
     for (const int t : surface.mesh().trianglesOfVertex(v)) {
-      for (int c = 0; c < 3; ++c) ringMoved = ringMoved && embedded[surface.mesh().triangles()(c, t)];
+      for (int c = 0; c < 3; ++c)
+        ringMoved = ringMoved && embedded[surface.mesh().triangles()(c, t)];
     }
     if (!ringMoved) continue;
     ++inner;
@@ -282,6 +244,38 @@ TEST(SurfaceModel, RigidMotionOfAllNodesMovesTheSurfaceRigidly) {
     EXPECT_LT((surface.normals().col(v) - q * restNormal).norm(), 1e-9);
   }
   EXPECT_GT(inner, 20);
+}
+
+TEST(SurfaceModel, ShapeHardlyDependsOnTheCellSize) {
+  // The paper's Fig. 12 claim: the same 20 mm pull on the sphere with 25 mm and with 8.3 mm
+  // cells (both regions 100 mm across, the paper's large pinch r0 = 30 mm) gives nearly the
+  // same surface.
+  PullScene coarse(25.0, 4, 48, Interpolant::Coons, true, makeSphere(45.0, 48), 30.0);
+  PullScene fine(100.0 / 12.0, 12, 48, Interpolant::Coons, true, makeSphere(45.0, 48), 30.0);
+  coarse.pull(20.0);
+  fine.pull(20.0);
+  ASSERT_EQ(coarse.surface.mesh().vertexCount(), fine.surface.mesh().vertexCount());
+  const Eigen::Matrix3Xd difference = coarse.surface.positions() - fine.surface.positions();
+  const Eigen::VectorXd distance = difference.colwise().norm();
+  double rms = 0.0;
+  int count = 0;
+  for (Eigen::Index v = 0; v < distance.size(); ++v) {
+    if ((coarse.surface.positions().col(v) - coarse.surface.mesh().vertex(v)).norm() < 1e-9 &&
+        (fine.surface.positions().col(v) - fine.surface.mesh().vertex(v)).norm() < 1e-9) {
+      continue;  // neither moved
+    }
+    rms += distance[v] * distance[v];
+    ++count;
+  }
+  rms = std::sqrt(rms / count);
+  RecordProperty("rms_mm", std::to_string(rms));
+  RecordProperty("max_mm", std::to_string(distance.maxCoeff()));
+  std::printf(
+      "25 mm vs 8.3 mm cells, 20 mm pull: RMS %.3f mm, max %.3f mm over %d moved vertices\n", rms,
+      distance.maxCoeff(), count);
+  // "Hardly depends": well under the pull itself.
+  EXPECT_LT(rms, 0.15 * 20.0);
+  EXPECT_LT(distance.maxCoeff(), 0.5 * 20.0);
 }
 
 TEST(SurfaceModel, ParallelUpdateMatchesTheSerialOne) {

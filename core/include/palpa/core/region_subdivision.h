@@ -1,6 +1,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 #include <cstdint>
 #include <vector>
 
@@ -15,9 +16,11 @@ struct SubdivisionReport {
 // embedding, every edge of a marked triangle longer than maxEdge [mm] is split at its
 // midpoint, longest first, until none is. Each triangle on a split edge is split with it
 // (marked or not), which keeps the mesh conforming and manifold; the rest of the mesh is left
-// as it was. New triangles are appended and inherit their parent's mark.
+// as it was. New triangles are appended; a child stays marked only while it still overlaps
+// the region, so that a huge triangle is refined where the lattice is and not beyond.
 SubdivisionReport subdivideRegion(std::vector<Eigen::Vector3d>& positions,
                                   std::vector<Eigen::Vector3i>& triangles,
-                                  std::vector<std::uint8_t>& marked, double maxEdge_mm);
+                                  std::vector<std::uint8_t>& marked, double maxEdge_mm,
+                                  const Eigen::AlignedBox3d& region);
 
 }  // namespace palpa::core
