@@ -118,14 +118,13 @@ int runSimulate(SimulateOptions o) {
                        {"interp_ns_per_vertex", 0.0}};
   int seriesIndex = 0;
   bool wroteFinal = false;
-  // Moves the surface to the lattice's current state, timing the interpolation.
+  // Moves the surface to the lattice's current state, keeping the interpolation's time.
   auto updateSurface = [&] {
     grasp->snapshot(snapshot);
-    const auto s0 = std::chrono::steady_clock::now();
     surface.update(snapshot, &pool);
-    const double ns =
-        std::chrono::duration<double, std::nano>(std::chrono::steady_clock::now() - s0).count();
-    if (!surface.movedVertices().empty()) interpNs.push_back(ns / surface.movedVertices().size());
+    if (!surface.movedVertices().empty()) {
+      interpNs.push_back(surface.lastInterpolationNs() / surface.movedVertices().size());
+    }
   };
   auto writeSurfaceTo = [&](const std::string& path) {
     organs::writeSurface(path, surface.mesh(), surface.positions(), surface.normals());

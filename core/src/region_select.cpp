@@ -83,7 +83,10 @@ std::vector<int> walkRegion(const TriangleMesh& mesh, const RegionGrid& grid, in
     queue.pop_back();
     Eigen::AlignedBox3d triBox;
     for (int c = 0; c < 3; ++c) triBox.extend(mesh.corner(t, c));
-    if (!region.contains(triBox) && !overlapsBox(mesh, t, region, kTouch)) continue;
+    if (!region.contains(triBox)) {
+      // Most neighbours met at the region's edge are clear of it: the box test settles them.
+      if (!triBox.intersects(region) || !overlapsBox(mesh, t, region, kTouch)) continue;
+    }
     seen[t] = 2;
     for (int c = 0; c < 3; ++c) {
       for (const int next : mesh.trianglesOfVertex(mesh.triangles()(c, t))) {

@@ -16,7 +16,8 @@ SubdivisionReport subdivideRegion(std::vector<Eigen::Vector3d>& positions,
   const Eigen::Vector3d center = region.center();
   const Eigen::Vector3d half = 0.5 * region.sizes() + Eigen::Vector3d::Constant(1e-9);
   auto inRegion = [&](const Eigen::Vector3i& tri) {
-    return triangleBoxOverlap(center, half, positions[tri[0]], positions[tri[1]], positions[tri[2]]);
+    return triangleBoxOverlap(center, half, positions[tri[0]], positions[tri[1]],
+                              positions[tri[2]]);
   };
   const double limit = maxEdge * maxEdge;
   using Edge = std::tuple<double, int, int>;  // squared length, endpoints

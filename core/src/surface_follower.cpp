@@ -15,7 +15,9 @@ SurfaceFollower::SurfaceFollower(SurfaceModel& surface, TripleBuffer<LatticeSnap
                                  int threads)
     : m_surface(surface), m_snapshots(snapshots), m_pool(threads) {}
 
-SurfaceFollower::~SurfaceFollower() { stop(); }
+SurfaceFollower::~SurfaceFollower() {
+  stop();
+}
 
 void SurfaceFollower::start() {
   if (m_running.exchange(true)) return;

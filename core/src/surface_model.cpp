@@ -1,6 +1,7 @@
 #include "palpa/core/surface_model.h"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <numeric>
 
@@ -163,15 +164,23 @@ void SurfaceModel::update(const LatticeSnapshot& snapshot, ParallelFor* pool) {
   const int runs = static_cast<int>(m_runStart.size()) - 1;
   const int triangles = static_cast<int>(m_normalTriangles.size());
   const int around = static_cast<int>(m_normalVertices.size());
+  using Clock = std::chrono::steady_clock;
+  const Clock::time_point t0 = Clock::now();
   if (pool != nullptr) {
     pool->run(runs, [this](int b, int e) { interpolateRuns(b, e); });
+  } else {
+    interpolateRuns(0, runs);
+  }
+  const Clock::time_point t1 = Clock::now();
+  if (pool != nullptr) {
     pool->run(triangles, [this](int b, int e) { faceNormals(b, e); });
     pool->run(around, [this](int b, int e) { vertexNormals(b, e); });
   } else {
-    interpolateRuns(0, runs);
     faceNormals(0, triangles);
     vertexNormals(0, around);
   }
+  m_interpolationNs = std::chrono::duration<double, std::nano>(t1 - t0).count();
+  m_normalsNs = std::chrono::duration<double, std::nano>(Clock::now() - t1).count();
 }
 
 void SurfaceModel::interpolateRuns(int begin, int end) noexcept {

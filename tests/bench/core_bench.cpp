@@ -32,7 +32,8 @@ void stepBlock(benchmark::State& state, Integrator integrator) {
   long tick = 0;
   int iterations = 0;
   for (auto _ : state) {
-    const double t = 1e-3 * static_cast<double>(tick++);
+    // The same 2 s of motion over and over, so that runs of any length see the same work.
+    const double t = 1e-3 * static_cast<double>(tick++ % 2000);
     Pose finger = grasp;
     finger.position +=
         Eigen::Vector3d(2.0 * std::sin(3.0 * t), 2.0 * std::cos(3.0 * t) - 2.0, 3.0 * std::sin(t));

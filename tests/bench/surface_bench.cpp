@@ -53,18 +53,21 @@ void interpolate(benchmark::State& state, Interpolant kind, int threads) {
   SurfaceModel surface(s.mesh);
   const SurfaceAttach attach = surface.attach(s.lattice, s.marked, kind, false);
   ParallelFor pool(threads);
+  double interpolationNs = 0.0;
   for (auto _ : state) {
     surface.update(s.snapshot, &pool);
+    interpolationNs += surface.lastInterpolationNs();
     benchmark::DoNotOptimize(surface.positions().data());
   }
   const double vertices = attach.movedVertices;
   state.counters["vertices"] = vertices;
   state.counters["triangles"] = s.mesh.triangleCount();
-  state.counters["ns_per_vertex"] =
-      benchmark::Counter(vertices * static_cast<double>(state.iterations()) * 1e-9,
-                         benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
-  state.counters["vertices_per_s"] = benchmark::Counter(
-      vertices * static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+  // The whole update (patches and normals) per vertex, and the patches alone.
+  const double updates = vertices * static_cast<double>(state.iterations());
+  state.counters["update_ns_per_vertex"] =
+      benchmark::Counter(updates * 1e-9, benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+  state.counters["interp_ns_per_vertex"] = interpolationNs / updates;
+  state.counters["interp_Mvertices_per_s"] = 1e3 * updates / interpolationNs;
 }
 
 void BM_SurfaceCoons(benchmark::State& state) {

@@ -152,9 +152,12 @@ TEST(SpringLattice, StepAllocatesNothing) {
     settings.solver.integrator = integrator;
     core::Grasp grasp(scene.bvh, settings);
     ASSERT_EQ(grasp.begin(scene.tip).status, GraspStatus::Started);
+    LatticeSnapshot snapshot;
+    snapshot.positions.resize(3, grasp.lattice().nodeCount());
     const std::size_t before = test::allocationCount();
     double sink = 0.0;
     for (int tick = 0; tick < 10000; ++tick) {
+      grasp.snapshot(snapshot);  // what the loop publishes to the renderer each tick
       const double t = tick * 1e-3;
       const Pose p =
           scene.moved({1.5 * std::sin(2 * t), 0.0, 1.5 * std::sin(t)}, 0.2 * std::sin(t));

@@ -29,6 +29,15 @@ TriangleMesh meshOf(const Soup& s) {
   return TriangleMesh(p, t);
 }
 
+// Marks the triangles of the cube's top face (z = +50).
+void markTopFace(Soup& s) {
+  for (size_t t = 0; t < s.tris.size(); ++t) {
+    bool top = true;
+    for (int c = 0; c < 3; ++c) top = top && s.points[s.tris[t][c]].z() > 49.0;
+    s.marked[t] = top;
+  }
+}
+
 double signedVolume(const TriangleMesh& m) {
   double v = 0.0;
   for (int t = 0; t < m.triangleCount(); ++t)
@@ -41,11 +50,7 @@ TEST(RegionSubdivision, MarkedEdgesEndUpShortAndTheMeshStaysClosed) {
   const TriangleMesh cube = makeCube(100.0, 1);
   Soup s = soupOf(cube);
   // Mark the two triangles of the top face (z = +50).
-  for (size_t t = 0; t < s.tris.size(); ++t) {
-    bool top = true;
-    for (int c = 0; c < 3; ++c) top = top && s.points[s.tris[t][c]].z() > 49.0;
-    s.marked[t] = top;
-  }
+  markTopFace(s);
   const SubdivisionReport report = subdivideRegion(s.points, s.tris, s.marked, 12.5, cube.bounds());
   const TriangleMesh out = meshOf(s);
   EXPECT_GT(report.splitEdges, 0);
@@ -73,11 +78,7 @@ TEST(RegionSubdivision, OnlyTheRegionIsRefined) {
   // A 100 mm top face, a 20 mm region at its centre: refinement stays near the region.
   const TriangleMesh cube = makeCube(100.0, 1);
   Soup s = soupOf(cube);
-  for (size_t t = 0; t < s.tris.size(); ++t) {
-    bool top = true;
-    for (int c = 0; c < 3; ++c) top = top && s.points[s.tris[t][c]].z() > 49.0;
-    s.marked[t] = top;
-  }
+  markTopFace(s);
   const Eigen::AlignedBox3d region(Eigen::Vector3d(-10, -10, 40), Eigen::Vector3d(10, 10, 60));
   subdivideRegion(s.points, s.tris, s.marked, 2.5, region);
   const TriangleMesh out = meshOf(s);

@@ -44,6 +44,9 @@ class SurfaceModel {
   void adoptCurrentShape();
 
   std::span<const int> movedVertices() const noexcept { return m_moved; }
+  // Wall time of the last update's two phases [ns]: the patches, and the normals.
+  double lastInterpolationNs() const noexcept { return m_interpolationNs; }
+  double lastNormalsNs() const noexcept { return m_normalsNs; }
   // The cell and parameters of moved vertex k.
   int cellOf(int k) const noexcept { return m_cell[k]; }
   Eigen::Vector3d parametersOf(int k) const noexcept { return {m_r[k], m_s[k], m_t[k]}; }
@@ -70,6 +73,8 @@ class SurfaceModel {
   std::vector<int> m_normalVertices;   // moved vertices and their one-ring
   std::vector<int> m_normalTriangles;  // the triangles around them
   Eigen::Matrix3Xd m_faceNormals;      // 3 x #triangles area-weighted normals [mm^2]
+  double m_interpolationNs = 0.0;      // wall time of the last update's patches [ns]
+  double m_normalsNs = 0.0;            // and of its normals [ns]
 };
 
 }  // namespace palpa::core
