@@ -12,6 +12,8 @@ namespace {
 
 // Parameters within this of a cell face count as on it [in units of L].
 constexpr double kOnFace = 1e-9;
+// Regions with fewer moved vertices are updated on the calling thread alone.
+constexpr size_t kParallelFrom = 20000;
 
 Eigen::Matrix3Xd allVertexNormals(const TriangleMesh& mesh, const Eigen::Matrix3Xd& x) {
   Eigen::Matrix3Xd normals = Eigen::Matrix3Xd::Zero(3, mesh.vertexCount());
@@ -159,6 +161,8 @@ Eigen::Vector3d SurfaceModel::evaluate(int cell, const Eigen::Vector3d& rst) con
 
 void SurfaceModel::update(const LatticeSnapshot& snapshot, ParallelFor* pool) {
   if (m_moved.empty()) return;
+  // Waking the pool costs tens of microseconds, more than a few thousand vertices take.
+  if (m_moved.size() < kParallelFrom) pool = nullptr;
   m_nodes = snapshot.positions;
   m_tangents.update(m_nodes, snapshot.fingerRotation, snapshot.operationNodeHeld);
   const int runs = static_cast<int>(m_runStart.size()) - 1;

@@ -279,7 +279,9 @@ TEST(SurfaceModel, ShapeHardlyDependsOnTheCellSize) {
 }
 
 TEST(SurfaceModel, ParallelUpdateMatchesTheSerialOne) {
-  PullScene a(10.0, 6), b(10.0, 6);
+  // Enough vertices (over 20000) that the update does go to the pool.
+  PullScene a(10.0, 6, 160), b(10.0, 6, 160);
+  ASSERT_GT(a.surface.movedVertices().size(), 20000u);
   a.pull(12.0);
   b.pull(12.0);
   ParallelFor pool(2);
