@@ -53,8 +53,8 @@ SurfaceAttach SurfaceModel::attach(const Lattice& lattice, std::span<const int> 
     report.splitEdges = split.splitEdges;
     report.subdividedTriangles = split.addedTriangles;
   }
-  if (report.splitEdges > 0 || m_positions.cols() != static_cast<Eigen::Index>(points.size()) ||
-      !m_positions.isApprox(m_mesh.positions(), 0.0)) {
+  // A new mesh when the topology changed, or when the shape is not the rest shape any more.
+  if (report.splitEdges > 0 || m_positions != m_mesh.positions()) {
     Eigen::Matrix3Xd p(3, points.size());
     for (size_t v = 0; v < points.size(); ++v) p.col(v) = points[v];
     Eigen::Matrix3Xi t(3, tris.size());
