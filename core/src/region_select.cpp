@@ -146,11 +146,15 @@ CellSelection selectCells(const MeshBvh& bvh, const RegionGrid& grid,
   }
   // Surface that was not marked separates inside from outside just as well, but its cells
   // stay out of the model.
-  const std::vector<int> all = selectByDistance(bvh, grid);
-  std::span<const int>::iterator m = markedTriangles.begin();
+  std::vector<std::uint8_t> isMarked(mesh.triangleCount(), 0);
+  for (const int t : markedTriangles) isMarked[t] = 1;
+  std::vector<int> all;
+  Eigen::AlignedBox3d region = grid.box();
+  region.extend(region.min() - Eigen::Vector3d::Constant(kTouch));
+  region.extend(region.max() + Eigen::Vector3d::Constant(kTouch));
+  bvh.trianglesInBox(region, all);  // in tree order: the order does not matter here
   for (const int t : all) {
-    while (m != markedTriangles.end() && *m < t) ++m;
-    if (m != markedTriangles.end() && *m == t) continue;
+    if (isMarked[t]) continue;
     forCellsOfTriangle(mesh, grid, t, [&](int id, bool strict) {
       if (strict && result.kind[id] == CellKind::Empty) result.kind[id] = CellKind::Foreign;
     });
