@@ -77,6 +77,11 @@ Wrench Grasp::step(const Pose& tip) noexcept {
     }
     return {};
   }
+  if (!tip.position.allFinite() || !tip.orientation.coeffs().allFinite()) {
+    // A bad device reading: keep the lattice as it is and push nothing.
+    m_lastStatus = StepStatus::BadInput;
+    return {};
+  }
   const Pose finger = placeFinger(tip);
   m_lastStatus = m_solver->step().status;
   if (m_lastStatus == StepStatus::NonFinite) return {};

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <limits>
+
 #include "grasp_scenes.h"
 #include "palpa/core/procedural_shapes.h"
 
@@ -58,6 +60,24 @@ TEST(Grasp, PullingTheSphereOutwardIsResistedInward) {
   }
   EXPECT_LT(w.force.dot(normal), -10.0);
   EXPECT_GT(-w.force.dot(normal), 0.95 * w.force.norm());
+}
+
+TEST(Grasp, NonFinitePoseIsSkippedAndTheGraspCarriesOn) {
+  test::CubeTopScene scene;
+  Wrench before;
+  for (int tick = 1; tick <= 200; ++tick)
+    before = scene.grasp.step(scene.moved({0, 0, 3.0 * tick / 200.0}));
+  const Eigen::Matrix3Xd held = scene.grasp.solver().positions();
+  Pose bad = scene.moved({0, 0, 3.0});
+  bad.position.x() = std::numeric_limits<double>::quiet_NaN();
+  const Wrench none = scene.grasp.step(bad);
+  EXPECT_EQ(scene.grasp.lastStepStatus(), StepStatus::BadInput);
+  EXPECT_EQ(none.force.norm(), 0.0);
+  EXPECT_EQ((scene.grasp.solver().positions() - held).cwiseAbs().maxCoeff(), 0.0);
+  const Wrench after = scene.grasp.step(scene.moved({0, 0, 3.0}));
+  EXPECT_EQ(scene.grasp.lastStepStatus(), StepStatus::Ok);
+  EXPECT_TRUE(after.force.allFinite());
+  EXPECT_NEAR(after.force.z(), before.force.z(), 0.05 * std::abs(before.force.z()));
 }
 
 TEST(Grasp, TheWholeSphereInsideTheRegionIsAnchoredOnItsFarSide) {

@@ -32,7 +32,12 @@ struct SolverSettings {
   double cgTolerance = 1e-4;  // relative residual; see the note below
 };
 
-enum class StepStatus { Ok, NotConverged, NonFinite };
+enum class StepStatus {
+  Ok,
+  NotConverged,  // CG hit its iteration cap; the step is still taken
+  NonFinite,     // the state became NaN or infinite
+  BadInput,      // the finger pose was not finite: the step was skipped
+};
 
 struct StepReport {
   StepStatus status = StepStatus::Ok;
