@@ -56,6 +56,14 @@ void forCellsOfTriangle(const TriangleMesh& mesh, const RegionGrid& grid, int t,
   }
 }
 
+// The region grown by the touching tolerance, so that surface lying on its faces counts.
+Eigen::AlignedBox3d touchingBox(const RegionGrid& grid) {
+  Eigen::AlignedBox3d box = grid.box();
+  box.extend(box.min() - Eigen::Vector3d::Constant(kTouch));
+  box.extend(box.max() + Eigen::Vector3d::Constant(kTouch));
+  return box;
+}
+
 // Calls f(neighbour id) for the up to six cells that share a face with cell `id`.
 template <class F>
 void forFaceNeighbours(const RegionGrid& grid, int id, F&& f) {
@@ -106,10 +114,7 @@ std::vector<int> walkRegion(const TriangleMesh& mesh, const RegionGrid& grid, in
 
 std::vector<int> selectByDistance(const MeshBvh& bvh, const RegionGrid& grid) {
   std::vector<int> out;
-  Eigen::AlignedBox3d region = grid.box();
-  region.extend(region.min() - Eigen::Vector3d::Constant(kTouch));
-  region.extend(region.max() + Eigen::Vector3d::Constant(kTouch));
-  bvh.trianglesInBox(region, out);
+  bvh.trianglesInBox(touchingBox(grid), out);
   std::vector<std::uint8_t> in(bvh.mesh().triangleCount(), 0);
   for (const int t : out) in[t] = 1;
   out.clear();
@@ -149,10 +154,7 @@ CellSelection selectCells(const MeshBvh& bvh, const RegionGrid& grid,
   std::vector<std::uint8_t> isMarked(mesh.triangleCount(), 0);
   for (const int t : markedTriangles) isMarked[t] = 1;
   std::vector<int> all;
-  Eigen::AlignedBox3d region = grid.box();
-  region.extend(region.min() - Eigen::Vector3d::Constant(kTouch));
-  region.extend(region.max() + Eigen::Vector3d::Constant(kTouch));
-  bvh.trianglesInBox(region, all);  // in tree order: the order does not matter here
+  bvh.trianglesInBox(touchingBox(grid), all);  // in tree order: the order does not matter here
   for (const int t : all) {
     if (isMarked[t]) continue;
     forCellsOfTriangle(mesh, grid, t, [&](int id, bool strict) {
