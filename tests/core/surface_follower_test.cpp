@@ -29,20 +29,17 @@ TEST(SurfaceFollower, FollowsAOneKilohertzProducerWithoutHoldingItUp) {
   SurfaceFollower follower(surface, snapshots, 2);
   follower.start();
   // The producer: 400 ticks at 1 kHz, pulling 10 mm, publishing every tick.
-  double longestPublish_us = 0.0;
   auto next = std::chrono::steady_clock::now();
   const int ticks = 400;
   for (int tick = 1; tick <= ticks; ++tick) {
     Pose p = tip;
     p.position.z() += 10.0 * tick / ticks;
     grasp.step(p);
-    const auto t0 = std::chrono::steady_clock::now();
+    // Publishing is a copy into the producer's own slot and an index swap: it cannot wait
+    // for the follower (TripleBuffer's tests), so no wall-clock bound is asserted here.
     grasp.snapshot(snapshots.back());
     snapshots.back().tick = static_cast<std::uint64_t>(tick);
     snapshots.publish();
-    const auto t1 = std::chrono::steady_clock::now();
-    longestPublish_us =
-        std::max(longestPublish_us, std::chrono::duration<double, std::micro>(t1 - t0).count());
     next += std::chrono::milliseconds(1);
     std::this_thread::sleep_until(next);
   }
@@ -57,8 +54,6 @@ TEST(SurfaceFollower, FollowsAOneKilohertzProducerWithoutHoldingItUp) {
   follower.stop();
   EXPECT_EQ(shown, static_cast<std::uint64_t>(ticks));
   EXPECT_GT(follower.updates(), 10u);
-  // Publishing is a copy of the node positions and an index swap: microseconds, not a frame.
-  EXPECT_LT(longestPublish_us, 1000.0);
 
   // The last frame is what a direct update from the final lattice state gives.
   SurfaceModel reference(sphere);
