@@ -40,6 +40,7 @@ add_subdirectory(core)
 add_subdirectory(haptics)
 add_subdirectory(organs)
 add_subdirectory(data)
+add_subdirectory(ui)
 add_subdirectory(app)
 
 if(PALPA_BUILD_TESTS)

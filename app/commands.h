@@ -15,5 +15,7 @@ Action addServoCheckCommand(CLI::App& app);
 Action addScoreCommand(CLI::App& app);
 // sessions, trainees and report: one action for the three.
 Action addSessionsCommands(CLI::App& app);
+Action addTrainCommand(CLI::App& app);
+Action addReviewCommand(CLI::App& app);
 
 }  // namespace palpa::app

@@ -1,5 +1,6 @@
 #include <cstdio>
 #include <exception>
+#include <stdexcept>
 #include <vector>
 
 #include "commands.h"
@@ -17,6 +18,10 @@ int main(int argc, char** argv) {
   commands.emplace_back(app.get_subcommand("servo-check"), servoCheck);
   const palpa::app::Action score = palpa::app::addScoreCommand(app);
   commands.emplace_back(app.get_subcommand("score"), score);
+  const palpa::app::Action train = palpa::app::addTrainCommand(app);
+  commands.emplace_back(app.get_subcommand("train"), train);
+  const palpa::app::Action review = palpa::app::addReviewCommand(app);
+  commands.emplace_back(app.get_subcommand("review"), review);
   const palpa::app::Action lists = palpa::app::addSessionsCommands(app);
   for (const char* name : {"sessions", "trainees", "report"}) {
     commands.emplace_back(app.get_subcommand(name), lists);
@@ -31,6 +36,9 @@ int main(int argc, char** argv) {
       if (command->parsed()) return action();
     }
   } catch (const palpa::LoadError& e) {
+    std::fprintf(stderr, "palpa: %s\n", e.what());
+    return 2;
+  } catch (const std::invalid_argument& e) {
     std::fprintf(stderr, "palpa: %s\n", e.what());
     return 2;
   } catch (const std::exception& e) {

@@ -23,6 +23,10 @@
 #include "palpa/haptics/scripted_device.h"
 #include "palpa/haptics/servo_loop.h"
 #include "palpa/haptics/trajectory.h"
+#include "session_finish.h"
+#include "session_scene.h"
+#include "session_view.h"
+#include "view_options.h"
 
 namespace palpa::app {
 namespace {
@@ -43,6 +47,8 @@ struct ScoreOptions {
   int jobs = 2;
   std::string jsonPath;
   bool quiet = false;
+  std::string images;
+  ViewFlags view;
 };
 
 std::atomic<bool> g_interrupted{false};
@@ -51,78 +57,39 @@ extern "C" void onSignal(int) {
   g_interrupted.store(true);
 }
 
-// The organ's material as the session recorded it (organEntryJson), over the catalog's.
-void applySnapshot(const json& snapshot, organs::OrganEntry& entry) {
-  entry.youngsModulus_kPa = snapshot.value("E_kPa", entry.youngsModulus_kPa);
-  entry.density_kgpm3 = snapshot.value("density_kg_m3", entry.density_kgpm3);
-  entry.damping_per_s = snapshot.value("damping_per_s", entry.damping_per_s);
-  entry.r0_mm = snapshot.value("r0_mm", entry.r0_mm);
-  entry.alpha = snapshot.value("alpha", entry.alpha);
-  entry.cellSize_mm = snapshot.value("cell_size_mm", entry.cellSize_mm);
-  entry.regionCells = snapshot.value("region_cells", entry.regionCells);
-}
-
-void printScore(const data::Score& score, const std::vector<data::Metric>& metrics) {
-  std::printf("  %-12s %7s %9s %7s  %s\n", "rubric", "weight", "subscore", "points", "why");
-  for (const data::ScoreItem& item : score.items) {
-    std::printf("  %-12s %7.2f %9.2f %7.1f  %s\n", item.name.c_str(), item.weight, item.subscore,
-                item.points, item.reason.c_str());
-  }
-  std::printf("  score %.1f / 100\n", score.total);
-  std::printf("  metrics:");
-  int column = 0;
-  for (const data::Metric& m : metrics) {
-    std::printf("%s%s %.4g %s", column++ % 3 == 0 ? "\n    " : ";  ", m.name.c_str(), m.value,
-                m.unit.c_str());
-  }
-  std::printf("\n");
-}
-
 // Runs the scripted or replayed stylus through the servo loop, recording every tick, then
 // scores the session from what was recorded.
 int runScore(const ScoreOptions& o) {
   const std::string dbPath = o.db.empty() ? data::SessionStore::defaultPath() : o.db;
+  if (!o.images.empty()) viewOptions(o.view);  // a bad --size or --stereo fails before the run
   data::SessionStore store(dbPath);
   if (store.interruptedAtOpen() > 0 && !o.quiet) {
     std::printf("%d session(s) left running by a process that died are now marked interrupted\n",
                 store.interruptedAtOpen());
   }
   // What to replay, and the scenario and organ it ran with.
-  std::vector<core::ServoSample> replaySamples;
-  std::optional<data::SessionInfo> replayed;
-  if (o.replay > 0) {
-    replayed = store.session(o.replay);
-    replaySamples = store.samples(o.replay);
-    if (replaySamples.empty()) {
-      throw LoadError(dbPath, 0, "session " + std::to_string(o.replay) + " has no samples");
-    }
-  }
+  std::optional<SessionScene> replayed;
+  if (o.replay > 0) replayed = loadSessionScene(store, dbPath, o.replay, o.organ, o.source);
   data::Scenario scenario;
   if (!o.scenario.empty()) {
     scenario = data::resolveScenario(o.scenario);
-  } else if (replayed && !replayed->scenarioJson.empty()) {
-    scenario = data::parseScenario(replayed->scenarioJson, "session " + std::to_string(o.replay));
+  } else if (replayed && replayed->scenario) {
+    scenario = *replayed->scenario;
   } else {
     std::fprintf(stderr, "palpa score: give --scenario NAME|FILE\n");
     return 2;
   }
-  std::string organName = o.organ;
-  if (organName.empty() && replayed) {
-    organName = json::parse(replayed->parametersJson).value("organ", replayed->organ);
-  }
+  std::string organName = replayed ? replayed->organName : o.organ;
   if (organName.empty()) organName = scenario.organ;
-  ResolvedOrgan organ = resolveOrgan(organName, o.source, 0.0);
-  if (replayed && o.organ.empty() && !replayed->organJson.empty()) {
-    applySnapshot(json::parse(replayed->organJson), organ.entry);
-  }
+  ResolvedOrgan organ = replayed ? replayed->organ : resolveOrgan(organName, o.source, 0.0);
 
   std::unique_ptr<haptics::Device> device;
   std::uint64_t ticks = 0;
   std::string input;
   const haptics::DeviceInfo info = haptics::phantomPremium15_6Dof();
   if (replayed) {
-    ticks = replaySamples.size();
-    device = std::make_unique<haptics::ReplayDevice>(replaySamples, info);
+    ticks = replayed->samples.size();
+    device = std::make_unique<haptics::ReplayDevice>(replayed->samples, info);
     input = "replay of session " + std::to_string(o.replay);
   } else {
     std::string script = o.script;
@@ -146,15 +113,9 @@ int runScore(const ScoreOptions& o) {
 
   const core::TriangleMesh& mesh = organ.mesh.mesh;
   const core::MeshBvh bvh(mesh);
-  haptics::ToolSettings tools;
-  tools.mode = scenario.task.kind == data::TaskKind::Probe ? haptics::ToolMode::Probe
-                                                           : haptics::ToolMode::Grasp;
   // Live pacing builds lattices beside the loop; as fast as possible, inline and reproducible.
-  tools.buildBeside = o.realtime;
-  organs::applyMaterial(organ.entry, tools.grasp);
-  haptics::ServoSettings servo;
-  servo.deviceOrigin_mm =
-      0.5 * (mesh.positions().rowwise().minCoeff() + mesh.positions().rowwise().maxCoeff());
+  const haptics::ToolSettings tools = sessionTools(&scenario, organ.entry, o.realtime);
+  const haptics::ServoSettings servo = sessionServo(mesh);
   haptics::ServoLoop loop(*device, bvh, tools, servo);
 
   data::SessionStart start;
@@ -210,17 +171,34 @@ int runScore(const ScoreOptions& o) {
                  static_cast<unsigned long long>(rec.samplesPending));
   }
   const bool interrupted = g_interrupted.load();
-  const std::vector<core::ServoSample> samples = store.samples(session);
-  const std::vector<data::Metric> metrics = data::computeMetrics(samples, scenario);
-  const data::Score score = data::scoreSession(metrics, scenario);
-  store.writeScore(session, metrics, score.total, data::scoreJson(score));
   const bool lost = rec.samplesPending > 0 || stats.ringOverflows > 0;
-  store.endSession(session, interrupted ? "interrupted" : lost ? "failed" : "completed");
+  std::vector<data::Metric> metrics;
+  const data::Score score = finishSession(store, session, scenario, interrupted, lost, metrics);
+  const std::vector<core::ServoSample> samples = store.samples(session);
   if (!o.quiet) {
     std::printf("recorded %zu samples (%llu ticks, %llu ring overflows) into %s\n", samples.size(),
                 static_cast<unsigned long long>(stats.ticks),
                 static_cast<unsigned long long>(stats.ringOverflows), dbPath.c_str());
     printScore(score, metrics);
+  }
+  // Key frames, from a replay of what was recorded (the same as the run offline, inline
+  // builds; with --realtime the replay's builds hand over on other ticks than the live ones).
+  std::vector<std::string> keyFrames;
+  if (!o.images.empty() && !samples.empty()) {
+    ReplaySource source;
+    source.mesh = &mesh;
+    source.bvh = &bvh;
+    source.tools = tools;
+    source.servo = servo;
+    source.device = info;
+    source.samples = &samples;
+    source.scenario = scenario.name;
+    ui::ViewOptions view = viewOptions(o.view);
+    keyFrames = writeKeyFrames(source, o.images, view);
+    if (!o.quiet) {
+      std::printf("key frames:\n");
+      for (const std::string& path : keyFrames) std::printf("  %s\n", path.c_str());
+    }
   }
   if (!o.jsonPath.empty()) {
     json m = json::object();
@@ -235,6 +213,7 @@ int runScore(const ScoreOptions& o) {
                                {"ring_overflows", stats.ringOverflows},
                                {"recording_errors", rec.errors},
                                {"score", json::parse(data::scoreJson(score))},
+                               {"key_frames", keyFrames},
                                {"metrics", m}});
   }
   if (interrupted) return 130;
@@ -319,6 +298,10 @@ Action addScoreCommand(CLI::App& app) {
   cmd->add_option("--jobs", o->jobs, "threads for --all")->check(CLI::Range(1, 64));
   cmd->add_option("--json", o->jsonPath, "write the score and metrics as JSON");
   cmd->add_flag("--quiet", o->quiet, "print nothing but errors");
+  cmd->add_option("--images", o->images,
+                  "write key frames (rest, pulled, twisted, peak force, end) as PNGs into DIR")
+      ->excludes(all);
+  addViewOptions(cmd, o->view);
   return [o] {
     if (o->all) return runScoreAll(*o);
     if (o->trainee.empty()) {

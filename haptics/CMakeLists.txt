@@ -4,7 +4,9 @@ add_library(palpa_haptics
   src/force_safety.cpp
   src/grasp_builder.cpp
   src/keyframe_script.cpp
+  src/mouse_device.cpp
   src/period_stats.cpp
+  src/replay_capture.cpp
   src/replay_device.cpp
   src/scripted_device.cpp
   src/servo_loop.cpp

@@ -39,7 +39,8 @@ palpa_test(palpa_core_tests
 set(PALPA_TEST_LIBS palpa_haptics)
 palpa_test(palpa_haptics_tests haptics/trajectory_test.cpp haptics/force_safety_test.cpp
   haptics/keyframe_script_test.cpp haptics/scripted_device_test.cpp
-  haptics/tool_machine_test.cpp haptics/servo_loop_test.cpp)
+  haptics/tool_machine_test.cpp haptics/servo_loop_test.cpp haptics/mouse_device_test.cpp
+  haptics/replay_capture_test.cpp)
 
 set(PALPA_TEST_LIBS palpa_data palpa_haptics)
 palpa_test(palpa_data_tests data/session_store_test.cpp data/recorder_test.cpp
@@ -58,6 +59,21 @@ target_sources(palpa_organs_tests PRIVATE organs/fuzz_regressions_test.cpp)
 target_link_libraries(palpa_organs_tests PRIVATE ${VTK_LIBRARIES} assimp::assimp)
 vtk_module_autoinit(TARGETS palpa_organs_tests MODULES ${VTK_LIBRARIES})
 
+# The views need an X display: the tests start a private Xvfb when DISPLAY does not answer.
+find_package(X11 REQUIRED)
+add_library(palpa_xvfb OBJECT support/xvfb_environment.cpp)
+target_link_libraries(palpa_xvfb PUBLIC X11::X11 GTest::gtest)
+set(PALPA_TEST_LIBS palpa_ui palpa_xvfb)
+palpa_test(palpa_ui_tests ui/stereo_mode_test.cpp ui/organ_view_test.cpp ui/trainer_style_test.cpp
+  ui/review_timeline_test.cpp ui/force_chart_test.cpp ui/video_writer_test.cpp)
+target_include_directories(palpa_ui_tests PRIVATE ${PROJECT_SOURCE_DIR}/ui/src)
+# The view, chart and video tests render their own windows and read the pixels back through
+# VTK. One vtk_module_autoinit per target: a second would redefine its AUTOINIT_INCLUDE.
+find_package(VTK REQUIRED COMPONENTS CommonCore CommonDataModel FiltersSources RenderingCore
+             RenderingOpenGL2 InteractionStyle IOImage)
+target_link_libraries(palpa_ui_tests PRIVATE ${VTK_LIBRARIES})
+vtk_module_autoinit(TARGETS palpa_ui_tests MODULES ${VTK_LIBRARIES})
+
 set(PALPA_TEST_LIBS palpa_organs)
 palpa_test(palpa_app_tests app/simulate_command_test.cpp app/organs_command_test.cpp
   app/servo_check_command_test.cpp app/score_command_test.cpp)
@@ -65,6 +81,14 @@ target_compile_definitions(palpa_app_tests PRIVATE PALPA_BINARY="$<TARGET_FILE:p
 target_link_libraries(palpa_app_tests PRIVATE nlohmann_json::nlohmann_json Eigen3::Eigen
                                               SQLite::SQLite3)
 add_dependencies(palpa_app_tests palpa)
+
+# train, review and score --images through the binary, on the tests' own X display.
+set(PALPA_TEST_LIBS palpa_xvfb)
+palpa_test(palpa_app_view_tests app/view_commands_test.cpp)
+target_compile_definitions(palpa_app_view_tests PRIVATE PALPA_BINARY="$<TARGET_FILE:palpa>")
+target_link_libraries(palpa_app_view_tests PRIVATE nlohmann_json::nlohmann_json ${VTK_LIBRARIES})
+vtk_module_autoinit(TARGETS palpa_app_view_tests MODULES ${VTK_LIBRARIES})
+add_dependencies(palpa_app_view_tests palpa)
 
 add_executable(palpa_core_bench bench/core_bench.cpp)
 target_link_libraries(palpa_core_bench PRIVATE palpa_core benchmark::benchmark)

@@ -180,6 +180,9 @@ void ServoLoop::tick() noexcept {
   sample.busy_us = static_cast<float>(1e-3 * static_cast<double>(end - start));
   sample.period_us = static_cast<float>(period_us);
   m_busy.add(sample.busy_us);
+  // A plain copy into the producer's own slot and an index swap: no allocation, no wait.
+  m_latestSample.back() = sample;
+  m_latestSample.publish();
   m_samples.push(sample);
   m_ticks.store(tickIndex + 1, std::memory_order_relaxed);
 }

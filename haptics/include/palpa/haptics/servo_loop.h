@@ -37,10 +37,10 @@ struct ServoStats {
 };
 
 // The haptic servo loop: each tick reads the device, runs the tools, steps the lattice,
-// filters the wrench through safety and sends it, then publishes the lattice state to the
-// render side (triple buffer) and a sample to the recorder (ring). Neither hand-off can block:
-// a full ring drops the sample and counts it. tick() allocates nothing, takes no lock and
-// logs nothing.
+// filters the wrench through safety and sends it, then publishes the lattice state and its
+// newest sample to the render side (triple buffers) and the sample to the recorder (ring).
+// None of the hand-offs can block: a full ring drops the sample and counts it. tick()
+// allocates nothing, takes no lock and logs nothing.
 //
 // start() runs the ticks on the device's own servo clock when it has one, else on a thread of
 // its own that sleeps to absolute deadlines (clock_nanosleep, TIMER_ABSTIME) so that the
@@ -66,6 +66,9 @@ class ServoLoop {
   core::SpscRing<ServoSample>& samples() noexcept { return m_samples; }
   // The render side's lattice state; slots hold the largest lattice the settings can build.
   core::TripleBuffer<core::LatticeSnapshot>& lattice() noexcept { return m_lattice; }
+  // The render side's newest sample (for a HUD): take(), then front(). Every tick publishes the
+  // sample it pushes into the ring, whether or not the ring had room for it.
+  core::TripleBuffer<core::ServoSample>& latestSample() noexcept { return m_latestSample; }
   // Render side: the lattice and marked triangles of the newest grasp (takes a lock).
   std::shared_ptr<const GraspModel> latestModel() const { return m_tools.builder().latestModel(); }
 
@@ -87,6 +90,7 @@ class ServoLoop {
   ForceSafety m_safety;
   core::SpscRing<ServoSample> m_samples;
   core::TripleBuffer<core::LatticeSnapshot> m_lattice;
+  core::TripleBuffer<core::ServoSample> m_latestSample;
   PeriodStats m_period;
   PeriodStats m_busy;
   DeviceState m_state;

@@ -1,0 +1,40 @@
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "organ_options.h"
+#include "palpa/core/servo_sample.h"
+#include "palpa/data/scenario.h"
+#include "palpa/data/session_store.h"
+#include "palpa/haptics/servo_loop.h"
+#include "palpa/haptics/tool_machine.h"
+
+namespace palpa::app {
+
+// A recorded session with what it ran on: its samples, its scenario snapshot, and the organ
+// with the material it recorded (unless `organOverride` names another one).
+struct SessionScene {
+  data::SessionInfo info;
+  std::vector<core::ServoSample> samples;
+  std::optional<data::Scenario> scenario;  // absent for a session recorded without one
+  std::string organName;
+  ResolvedOrgan organ;
+};
+// Throws LoadError naming the database for an unknown session or one without samples.
+SessionScene loadSessionScene(data::SessionStore& store, const std::string& dbPath,
+                              std::int64_t session, const std::string& organOverride,
+                              const MeshSourceOptions& source);
+// The organ's material as a session recorded it (organEntryJson), over the catalog's.
+void applyOrganSnapshot(const std::string& organJson, organs::OrganEntry& entry);
+
+// The tools and the loop as every session runs them, so that a replay reproduces it: the
+// scenario's tool (grasp, or probe for a probe task), the organ's material, and the device's
+// origin at the centre of the organ's bounds.
+haptics::ToolSettings sessionTools(const data::Scenario* scenario, const organs::OrganEntry& organ,
+                                   bool buildBeside);
+haptics::ServoSettings sessionServo(const core::TriangleMesh& mesh);
+
+}  // namespace palpa::app

@@ -1,0 +1,59 @@
+#pragma once
+
+#include <cstdint>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "palpa/core/mesh_bvh.h"
+#include "palpa/core/servo_sample.h"
+#include "palpa/haptics/device_info.h"
+#include "palpa/haptics/replay_capture.h"
+#include "palpa/haptics/servo_loop.h"
+#include "palpa/ui/lattice_scene.h"
+#include "palpa/ui/organ_view.h"
+
+namespace palpa::app {
+
+// The device a session names (SessionStart::device), for a replay with its safety limits.
+haptics::DeviceInfo deviceInfoFor(const std::string& deviceName);
+
+// One moment of a run worth a picture, by sample index.
+struct KeyFrame {
+  std::string name;  // rest, pulled (or pressed), twisted, peak_force, end
+  std::uint64_t tick = 0;
+};
+// rest: the first sample; pulled: where the tip first comes within 1% of its largest
+// distance from where the grasp (or contact) started, if over 2 mm (pressed for a probe);
+// twisted: likewise for the turn from the grasp's orientation, if over 5 degrees;
+// peak_force: the largest force in the tissue; end: the last sample.
+std::vector<KeyFrame> chooseKeyFrames(std::span<const core::ServoSample> samples);
+
+// Puts a replayed tick on the view: the surface following the lattice (or at rest), the tool,
+// the force on the hand, and the HUD with `hud`'s other fields.
+void showFrame(ui::OrganView& view, ui::LatticeScene& scene, const haptics::CapturedFrame& frame,
+               ui::HudState hud);
+
+// An offscreen view of an organ for replayed frames, framed at rest.
+struct OffscreenView {
+  OffscreenView(ui::ViewOptions options, const core::TriangleMesh& mesh, bool lattice = true);
+  ui::OrganView view;
+  ui::LatticeScene scene;
+};
+
+// What a replay needs to reproduce a run's lattice states.
+struct ReplaySource {
+  const core::TriangleMesh* mesh = nullptr;
+  const core::MeshBvh* bvh = nullptr;
+  haptics::ToolSettings tools;
+  haptics::ServoSettings servo;
+  haptics::DeviceInfo device;
+  const std::vector<core::ServoSample>* samples = nullptr;
+  std::string scenario;  // for the HUD
+};
+// Renders the key frames offscreen into dir/NAME.png (the folder is created) and returns the
+// paths. Throws LoadError naming the folder or file when it cannot be written.
+std::vector<std::string> writeKeyFrames(const ReplaySource& source, const std::string& dir,
+                                        const ui::ViewOptions& options);
+
+}  // namespace palpa::app

@@ -1,0 +1,350 @@
+#include <Eigen/Core>
+#include <algorithm>
+#include <array>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <csignal>
+#include <cstdio>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "commands.h"
+#include "json_file.h"
+#include "organ_options.h"
+#include "palpa/core/mesh_bvh.h"
+#include "palpa/data/metrics.h"
+#include "palpa/data/recorder.h"
+#include "palpa/data/scenario.h"
+#include "palpa/data/session_store.h"
+#include "palpa/haptics/keyframe_script.h"
+#include "palpa/haptics/mouse_device.h"
+#include "palpa/haptics/scripted_device.h"
+#include "palpa/haptics/servo_loop.h"
+#ifdef PALPA_HAVE_OPENHAPTICS
+#include "palpa/haptics/openhaptics_device.h"
+#endif
+#include "palpa/ui/lattice_scene.h"
+#include "palpa/ui/organ_view.h"
+#include "palpa/ui/trainer_window.h"
+#include "session_finish.h"
+#include "session_scene.h"
+#include "view_options.h"
+
+namespace palpa::app {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+struct TrainOptions {
+  std::string organ;
+  MeshSourceOptions source;
+  std::string device = "mouse";
+  std::string script;
+  std::string trainee;
+  std::string scenario;
+  std::string db;
+  double seconds = 0.0;
+  double fps = 60.0;
+  bool offscreen = false;
+  std::string snapshot;
+  std::string jsonPath;
+  ViewFlags view;
+};
+
+std::atomic<bool> g_stop{false};
+
+extern "C" void onTrainSignal(int) {
+  g_stop.store(true);
+}
+
+// The window's pointer, onto the mouse stylus.
+class MouseInput final : public ui::PointerInput {
+ public:
+  explicit MouseInput(haptics::MouseDevice& device) : m_device(device) {}
+  void moveBy(const Eigen::Vector3d& delta_mm) override { m_device.moveBy(delta_mm); }
+  void twistBy(const Eigen::Vector3d& axis, double angle_rad) override {
+    m_device.twistBy(axis, angle_rad);
+  }
+  void setGrasp(bool pressed) override { m_device.setGrasp(pressed); }
+  bool graspPressed() const override { return m_device.graspPressed(); }
+
+ private:
+  haptics::MouseDevice& m_device;
+};
+
+double norm3(const double* v) {
+  return std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+}
+
+double median(std::vector<double> v) {
+  if (v.empty()) return std::numeric_limits<double>::quiet_NaN();
+  std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+  return v[v.size() / 2];
+}
+
+int runTrain(const TrainOptions& o) {
+  ui::ViewOptions options = viewOptions(o.view);
+  options.offscreen = o.offscreen;
+  options.title = "Palpa: " + o.organ;
+  const bool record = !o.trainee.empty();
+  if (record != !o.scenario.empty()) {
+    std::fprintf(stderr, "palpa train: give --trainee and --scenario together to record\n");
+    return 2;
+  }
+  std::optional<data::Scenario> scenario;
+  if (!o.scenario.empty()) scenario = data::resolveScenario(o.scenario);
+  // --organ, else the scenario's, else the built-in liver.
+  const std::string organName =
+      !o.organ.empty() ? o.organ : (scenario ? scenario->organ : std::string("liver"));
+  const ResolvedOrgan organ = resolveOrgan(organName, o.source, 0.0);
+  const core::TriangleMesh& mesh = organ.mesh.mesh;
+  const core::MeshBvh bvh(mesh);
+
+  // The device: the mouse, a PHANToM through OpenHaptics, or a keyframe script.
+  std::unique_ptr<haptics::Device> device;
+  haptics::MouseDevice* mouse = nullptr;
+  std::uint64_t scriptTicks = 0;
+  const Eigen::Vector3d lo = mesh.positions().rowwise().minCoeff();
+  const Eigen::Vector3d hi = mesh.positions().rowwise().maxCoeff();
+  if (o.device == "mouse") {
+    const Eigen::Vector3d start(0.5 * (lo.x() + hi.x()), 0.5 * (lo.y() + hi.y()), hi.z() + 15.0);
+    auto m = std::make_unique<haptics::MouseDevice>(start, haptics::touchDevice());
+    mouse = m.get();
+    device = std::move(m);
+  } else if (o.device == "phantom") {
+#ifdef PALPA_HAVE_OPENHAPTICS
+    device = std::make_unique<haptics::OpenHapticsDevice>();
+#else
+    std::fprintf(stderr,
+                 "palpa train: this build has no OpenHaptics (the HD SDK was not found when it "
+                 "was built): use --device mouse\n");
+    return 2;
+#endif
+  } else {
+    std::string script = o.script;
+    if (script.empty() && scenario) script = scenario->scriptPath;
+    if (script.empty()) {
+      std::fprintf(stderr, "palpa train: --device script needs --script FILE or a scenario\n");
+      return 2;
+    }
+    const haptics::Trajectory trajectory = haptics::loadKeyframeScript(script);
+    scriptTicks = static_cast<std::uint64_t>(
+                      std::llround((trajectory.endTime() - trajectory.startTime()) / 1e-3)) +
+                  1;
+    device =
+        std::make_unique<haptics::ScriptedDevice>(trajectory, haptics::phantomPremium15_6Dof());
+  }
+  const haptics::ToolSettings tools =
+      sessionTools(scenario ? &*scenario : nullptr, organ.entry, true);
+  const haptics::ServoSettings servo = sessionServo(mesh);
+  haptics::ServoLoop loop(*device, bvh, tools, servo);
+
+  ui::OrganView view(options);
+  view.showLattice(!o.view.noLattice);
+  ui::LatticeScene scene(view, mesh);
+  view.fitCamera();
+  if (!view.stereoNotice().empty()) std::printf("palpa train: %s\n", view.stereoNotice().c_str());
+
+  // Recording: the session store's recorder drains the loop's ring on its own thread.
+  std::optional<data::SessionStore> store;
+  std::unique_ptr<data::Recorder> recorder;
+  std::int64_t session = 0;
+  const std::string dbPath = o.db.empty() ? data::SessionStore::defaultPath() : o.db;
+  if (record) {
+    store.emplace(dbPath);
+    data::SessionStart start;
+    start.trainee = o.trainee;
+    start.scenario = scenario->name;
+    start.scenarioJson = data::scenarioJson(*scenario);
+    start.organ = organ.entry.name;
+    start.organJson = organs::organEntryJson(organ.entry).dump();
+    start.device = (mouse != nullptr ? "mouse: " : o.device + ": ") + device->info().name;
+    start.appVersion = PALPA_VERSION;
+    start.parametersJson =
+        nlohmann::json{{"organ", organName}, {"input", o.device}, {"realtime", true}}.dump();
+    session = store->beginSession(start);
+    recorder = std::make_unique<data::Recorder>(dbPath, session, loop.samples());
+    recorder->start();
+    std::printf("session %lld: %s on %s for %s\n", static_cast<long long>(session),
+                scenario->name.c_str(), organ.entry.name.c_str(), o.trainee.c_str());
+  }
+
+  // The render side of the loop, once per frame on this thread.
+  std::shared_ptr<const haptics::GraspModel> model;
+  std::vector<core::ServoSample> history;  // a sample per frame, for the task's progress
+  std::vector<double> frameTimes_s;
+  const Clock::time_point began = Clock::now();
+  Clock::time_point last = began, windowStart = began;
+  std::uint64_t windowTicks = 0;
+  int windowFrames = 0;
+  double rate = std::numeric_limits<double>::quiet_NaN();
+  double fps = std::numeric_limits<double>::quiet_NaN();
+  double progress = std::numeric_limits<double>::quiet_NaN();
+  std::uint64_t lastTick = ~0ull;
+  auto frame = [&]() -> bool {
+    core::TripleBuffer<core::LatticeSnapshot>& lattice = loop.lattice();
+    lattice.take();
+    const core::LatticeSnapshot& snapshot = lattice.front();
+    if (snapshot.graspId != 0) {
+      if (model == nullptr || model->id != snapshot.graspId) model = loop.latestModel();
+      if (model != nullptr && model->id == snapshot.graspId) {
+        scene.show(snapshot, model->lattice, model->marked);
+      }
+    } else {
+      scene.showRest();
+    }
+    loop.latestSample().take();
+    const core::ServoSample& s = loop.latestSample().front();
+    if (!record) {
+      // Nobody records: empty the ring so that it never counts an overflow.
+      std::array<core::ServoSample, 64> drained;
+      while (loop.samples().pop(drained.data(), drained.size()) > 0) {
+      }
+    }
+    core::Pose tip;
+    tip.position = Eigen::Vector3d(s.position_mm[0], s.position_mm[1], s.position_mm[2]);
+    tip.orientation =
+        Eigen::Quaterniond(s.orientation[0], s.orientation[1], s.orientation[2], s.orientation[3]);
+    view.setTool(tip, s.tool == core::ToolState::Grasping || s.tool == core::ToolState::Building);
+    view.setForce(tip.position, Eigen::Vector3d(s.force_mN[0], s.force_mN[1], s.force_mN[2]));
+    if (scenario && s.tick != lastTick) {
+      history.push_back(s);
+      lastTick = s.tick;
+      if (history.size() % 15 == 0) {
+        progress = data::metricValue(data::computeMetrics(history, *scenario), "task_progress");
+      }
+    }
+    const Clock::time_point now = Clock::now();
+    frameTimes_s.push_back(std::chrono::duration<double>(now - last).count());
+    last = now;
+    ++windowFrames;
+    const double window_s = std::chrono::duration<double>(now - windowStart).count();
+    if (window_s >= 0.5) {
+      const std::uint64_t ticks = loop.tickCount();
+      rate = static_cast<double>(ticks - windowTicks) / window_s;
+      fps = windowFrames / window_s;
+      windowTicks = ticks;
+      windowFrames = 0;
+      windowStart = now;
+    }
+    ui::HudState hud;
+    hud.force_N = 1e-3 * norm3(s.force_mN);
+    hud.torque_Nmm = 1e-3 * norm3(s.torque_mNmm);
+    hud.hapticRate_Hz = rate;
+    hud.fps = fps;
+    hud.time_s = s.time_s;
+    hud.progress = progress;
+    hud.scenario = scenario ? scenario->name : "";
+    hud.tool = core::toolStateName(s.tool);
+    if (mouse != nullptr) hud.notice = ui::kTrainerControls;
+    view.setHud(hud);
+    const double elapsed = std::chrono::duration<double>(now - began).count();
+    if (g_stop.load()) return false;
+    if (o.seconds > 0.0 && elapsed >= o.seconds) return false;
+    if (scriptTicks > 0 && loop.tickCount() >= scriptTicks) return false;
+    return true;
+  };
+
+  std::signal(SIGINT, onTrainSignal);
+  std::signal(SIGTERM, onTrainSignal);
+  loop.start();
+  std::unique_ptr<MouseInput> input;
+  if (mouse != nullptr && !o.offscreen) {
+    input = std::make_unique<MouseInput>(*mouse);
+    std::printf("%s\n", ui::kTrainerControls);
+    ui::runTrainerWindow(view, input.get(), frame, o.fps);
+  } else {
+    // A scripted hand (or an offscreen run): frames as fast as they render, or at --fps.
+    const double period_s = o.fps > 0.0 ? 1.0 / o.fps : 0.0;
+    Clock::time_point next = Clock::now();
+    while (frame()) {
+      view.render();
+      if (period_s > 0.0) {
+        next +=
+            std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(period_s));
+        std::this_thread::sleep_until(next);
+      }
+    }
+  }
+  loop.stop();
+  std::signal(SIGINT, SIG_DFL);
+  std::signal(SIGTERM, SIG_DFL);
+  const double wall_s = std::chrono::duration<double>(Clock::now() - began).count();
+  if (!o.snapshot.empty()) {
+    frame();
+    view.saveImage(o.snapshot);
+  }
+  const haptics::ServoStats stats = loop.stats();
+  // The first frame's time includes the set-up; leave it out of the frame statistics.
+  if (!frameTimes_s.empty()) frameTimes_s.erase(frameTimes_s.begin());
+  const double medianFrame_s = median(frameTimes_s);
+  std::printf(
+      "%zu frames in %.2f s at %dx%d (%s): median frame %.2f ms = %.1f fps; haptic loop "
+      "%.1f Hz over %llu ticks, p99 period %.0f us\n",
+      frameTimes_s.size() + 1, wall_s, options.width, options.height,
+      ui::stereoModeName(view.stereo()), 1e3 * medianFrame_s, 1.0 / medianFrame_s,
+      stats.ticks / wall_s, static_cast<unsigned long long>(stats.ticks), stats.period.p99_us);
+  int code = 0;
+  nlohmann::json result{{"organ", organ.entry.name},
+                        {"device", o.device},
+                        {"width", options.width},
+                        {"height", options.height},
+                        {"stereo", ui::stereoModeName(view.stereo())},
+                        {"frames", frameTimes_s.size() + 1},
+                        {"wall_s", wall_s},
+                        {"median_frame_ms", 1e3 * medianFrame_s},
+                        {"median_fps", 1.0 / medianFrame_s},
+                        {"servo_ticks", stats.ticks},
+                        {"haptic_rate_hz", stats.ticks / wall_s}};
+  if (record) {
+    recorder->stop();
+    const data::RecorderStats rec = recorder->stats();
+    const bool lost = rec.samplesPending > 0 || stats.ringOverflows > 0;
+    std::vector<data::Metric> metrics;
+    const data::Score score =
+        finishSession(*store, session, *scenario, g_stop.load(), lost, metrics);
+    std::printf("recorded session %lld into %s\n", static_cast<long long>(session), dbPath.c_str());
+    printScore(score, metrics);
+    result["session"] = session;
+    result["score"] = score.total;
+    code = lost ? 1 : 0;
+  }
+  if (!o.jsonPath.empty()) writeJsonFile(o.jsonPath, result);
+  return g_stop.load() ? 130 : code;
+}
+
+}  // namespace
+
+Action addTrainCommand(CLI::App& app) {
+  CLI::App* cmd = app.add_subcommand(
+      "train", "Open the trainer window: grasp, pull and twist an organ, see it deform in stereo");
+  auto o = std::make_shared<TrainOptions>();
+  cmd->add_option("--organ", o->organ, "a built-in organ (palpa organs) or a mesh file")
+      ->default_str("liver");
+  addMeshSourceOptions(cmd, o->source);
+  cmd->add_option("--device", o->device,
+                  "mouse, phantom (OpenHaptics), or script (plays --script or the scenario's)")
+      ->check(CLI::IsMember({"mouse", "phantom", "script"}))
+      ->default_str("mouse");
+  cmd->add_option("--script", o->script, "JSON keyframes for --device script");
+  cmd->add_option("--trainee", o->trainee, "record the session for this trainee");
+  cmd->add_option("--scenario", o->scenario, "the scenario to record and score");
+  cmd->add_option("--db", o->db, "the session database (default: the user's palpa.db)");
+  cmd->add_option("--seconds", o->seconds, "close after this long (0: when the user quits)")
+      ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--fps", o->fps, "frames per second to aim for (0: as fast as they render)")
+      ->check(CLI::Range(0.0, 1000.0))
+      ->default_str("60");
+  cmd->add_flag("--offscreen", o->offscreen, "render without a window on screen");
+  cmd->add_option("--snapshot", o->snapshot, "write the last frame as a PNG");
+  cmd->add_option("--json", o->jsonPath, "write the frame and loop rates as JSON");
+  addViewOptions(cmd, o->view);
+  return [o] { return runTrain(*o); };
+}
+
+}  // namespace palpa::app

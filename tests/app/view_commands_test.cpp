@@ -1,0 +1,204 @@
+// palpa train, palpa review and palpa score --images end to end, on the tests' X display.
+#include <gtest/gtest.h>
+#include <vtkImageData.h>
+#include <vtkNew.h>
+#include <vtkPNGReader.h>
+
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <vector>
+
+#include "palpa_process.h"
+
+namespace palpa::test {
+namespace {
+
+struct Png {
+  int width = 0, height = 0;
+  std::vector<unsigned char> rgb;  // rows bottom up
+  int at(int x, int y, int c) const { return rgb[3 * (y * width + x) + c]; }
+};
+
+Png readPng(const std::string& path) {
+  vtkNew<vtkPNGReader> reader;
+  reader->SetFileName(path.c_str());
+  reader->Update();
+  vtkImageData* image = reader->GetOutput();
+  int dims[3];
+  image->GetDimensions(dims);
+  Png png;
+  png.width = dims[0];
+  png.height = dims[1];
+  const int n = image->GetNumberOfScalarComponents();
+  const auto* p = static_cast<const unsigned char*>(image->GetScalarPointer());
+  if (p == nullptr) return png;
+  for (int i = 0; i < png.width * png.height; ++i) {
+    for (int c = 0; c < 3; ++c) png.rgb.push_back(p[n * i + c]);
+  }
+  return png;
+}
+
+int fleshPixels(const Png& png) {
+  int n = 0;
+  for (int i = 0; i < png.width * png.height; ++i) {
+    if (png.rgb[3 * i] > png.rgb[3 * i + 1] + 40) ++n;
+  }
+  return n;
+}
+
+class ViewCommands : public CommandTest {
+ protected:
+  // A sphere_retract session (grasp at 0.2 s, a 20 mm pull over 1 s) in this test's database.
+  std::string recordSphere() {
+    const Result r =
+        run("score --scenario sphere_retract --trainee viewer --quiet --db " + path("s.db"));
+    EXPECT_EQ(r.exitCode, 0) << r.output;
+    return path("s.db");
+  }
+};
+
+TEST_F(ViewCommands, TrainWindowRendersAScriptedGraspAndRecordsIt) {
+  const Result r =
+      run("train --device script --scenario sphere_retract --trainee t --size "
+          "320x256 --fps 0 --snapshot " +
+          path("w.png") + " --json " + path("w.json") + " --db " + path("t.db"));
+  ASSERT_EQ(r.exitCode, 0) << r.output;
+  const nlohmann::json j = readJson(path("w.json"));
+  EXPECT_EQ(j["organ"], "sphere");
+  EXPECT_GT(j["frames"].get<int>(), 5);
+  EXPECT_GT(j["median_fps"].get<double>(), 0.0);
+  // The whole script ran at 1 kHz on the servo thread: 2 s of keyframes.
+  EXPECT_GE(j["servo_ticks"].get<int>(), 2000);
+  EXPECT_EQ(j["session"].get<int>(), 1);
+  EXPECT_NE(r.output.find("score"), std::string::npos);
+  const Png png = readPng(path("w.png"));
+  EXPECT_EQ(png.width, 320);
+  EXPECT_EQ(png.height, 256);
+  EXPECT_GT(fleshPixels(png), 320 * 256 / 20);
+  // The recorded session reviews like any other.
+  const Result review = run("review --session 1 --snapshot " + path("r.png") +
+                            " --at 0.5 --size 160x128 --db " + path("t.db"));
+  EXPECT_EQ(review.exitCode, 0) << review.output;
+}
+
+TEST_F(ViewCommands, SnapshotsAtRestAndMidPullDifferOnlyWhereThePullIs) {
+  const std::string db = recordSphere();
+  for (const char* at : {"0", "0.7"}) {
+    const Result r = run("review --session 1 --no-lattice --size 400x320 --db " + db +
+                         " --snapshot " + path(std::string("at") + at + ".png") + " --at " + at);
+    ASSERT_EQ(r.exitCode, 0) << r.output;
+  }
+  const Png rest = readPng(path("at0.png"));
+  const Png pulled = readPng(path("at0.7.png"));
+  ASSERT_EQ(rest.rgb.size(), pulled.rgb.size());
+  ASSERT_EQ(rest.width, 400);
+  // The sphere is grasped on top and pulled up; the tool comes down to it from above. Its
+  // lower half and its sides do not move, nor does the HUD's corner beyond the time.
+  int changed = 0, changedBelow = 0, changedAside = 0;
+  for (int y = 0; y < rest.height; ++y) {
+    for (int x = 0; x < rest.width; ++x) {
+      int d = 0;
+      for (int c = 0; c < 3; ++c) d = std::max(d, std::abs(rest.at(x, y, c) - pulled.at(x, y, c)));
+      if (d <= 8) continue;
+      if (y > rest.height * 0.8 && x < rest.width * 0.6) continue;  // the HUD's text
+      ++changed;
+      if (y < rest.height * 0.45) ++changedBelow;
+      if (x < rest.width * 0.2 || x > rest.width * 0.8) ++changedAside;
+    }
+  }
+  EXPECT_GT(changed, 500);
+  EXPECT_EQ(changedBelow, 0);
+  EXPECT_EQ(changedAside, 0);
+}
+
+TEST_F(ViewCommands, TimelineSeeksTheSampleAtOrBeforeTheTime) {
+  const std::string db = recordSphere();
+  const Result r = run("review --session 1 --size 160x128 --db " + db + " --snapshot " +
+                       path("s.png") + " --at 1.2345");
+  ASSERT_EQ(r.exitCode, 0) << r.output;
+  // 1 kHz samples from t = 0: the one at or before 1.2345 s is sample 1234.
+  EXPECT_NE(r.output.find("at 1.234 s (sample 1234"), std::string::npos) << r.output;
+  const Result end = run("review --session 1 --size 160x128 --db " + db + " --snapshot " +
+                         path("e.png") + " --at 2");
+  ASSERT_EQ(end.exitCode, 0) << end.output;
+  EXPECT_NE(end.output.find("(sample 2000"), std::string::npos) << end.output;
+}
+
+TEST_F(ViewCommands, VideoIsOggTheoraWithAFramePerStep) {
+  const std::string db = recordSphere();
+  const Result r =
+      run("review --session 1 --size 160x128 --fps 10 --db " + db + " --video " + path("v.ogv"));
+  ASSERT_EQ(r.exitCode, 0) << r.output;
+  // 2.0 s of session at 10 fps: frames at 0, 0.1, ..., 2.0.
+  EXPECT_NE(r.output.find("21 frames at 10 fps"), std::string::npos) << r.output;
+  std::ifstream in(path("v.ogv"), std::ios::binary);
+  std::string head(256, '\0');
+  in.read(head.data(), static_cast<std::streamsize>(head.size()));
+  EXPECT_EQ(head.substr(0, 4), "OggS");
+  EXPECT_NE(head.find("theora"), std::string::npos);
+  EXPECT_GT(std::filesystem::file_size(path("v.ogv")), 2000u);
+}
+
+TEST_F(ViewCommands, ScoreWritesKeyFramesOfRestPullAndTwist) {
+  const Result r =
+      run("score --scenario liver_pull_twist --trainee k --quiet --size 320x256 "
+          "--db " +
+          path("k.db") + " --images " + path("frames") + " --json " + path("k.json"));
+  ASSERT_EQ(r.exitCode, 0) << r.output;
+  const nlohmann::json j = readJson(path("k.json"));
+  std::vector<std::string> names;
+  for (const auto& p : j["key_frames"]) {
+    names.push_back(std::filesystem::path(p.get<std::string>()).stem().string());
+    EXPECT_TRUE(std::filesystem::exists(p.get<std::string>()));
+  }
+  EXPECT_EQ(names, (std::vector<std::string>{"rest", "pulled", "twisted", "peak_force", "end"}));
+  const Png rest = readPng(path("frames/rest.png"));
+  const Png twisted = readPng(path("frames/twisted.png"));
+  EXPECT_EQ(rest.width, 320);
+  EXPECT_NE(rest.rgb, twisted.rgb);
+  // The lattice overlay (cyan) is on in the twisted frame, not at rest.
+  auto cyan = [](const Png& p) {
+    int n = 0;
+    for (int i = 0; i < p.width * p.height; ++i) {
+      if (p.rgb[3 * i + 1] > p.rgb[3 * i] + 60 && p.rgb[3 * i + 2] > p.rgb[3 * i] + 60) ++n;
+    }
+    return n;
+  };
+  EXPECT_GT(cyan(twisted), 50);
+  EXPECT_LT(cyan(rest), 5);
+}
+
+TEST_F(ViewCommands, BadInputGetsAClearErrorAndExitCode) {
+  const std::string db = recordSphere();
+  Result r = run("review --session 1 --db " + db + " --snapshot " + path("x.png") + " --at 30");
+  EXPECT_EQ(r.exitCode, 2);
+  EXPECT_NE(r.output.find("--at 30 is outside session 1"), std::string::npos) << r.output;
+  r = run("review --session 1 --db " + db + " --snapshot /nonexistent/x.png --at 0");
+  EXPECT_EQ(r.exitCode, 2);
+  EXPECT_NE(r.output.find("/nonexistent/x.png"), std::string::npos) << r.output;
+  r = run("review --session 9 --db " + db + " --snapshot " + path("x.png") + " --at 0");
+  EXPECT_EQ(r.exitCode, 2);
+  EXPECT_NE(r.output.find(db), std::string::npos) << r.output;
+  r = run("review --session 1 --db " + db + " --size 12by9 --snapshot " + path("x.png") +
+          " --at 0");
+  EXPECT_EQ(r.exitCode, 2);
+  EXPECT_NE(r.output.find("--size 12by9"), std::string::npos) << r.output;
+  r = run("review --session 1 --db " + db + " --stereo 3d --snapshot " + path("x.png") + " --at 0");
+  EXPECT_EQ(r.exitCode, 2);
+  EXPECT_NE(r.output.find("'3d'"), std::string::npos) << r.output;
+  r = run("review --session 1 --db " + db + " --video " + path("none/v.ogv"));
+  EXPECT_EQ(r.exitCode, 2);
+  EXPECT_NE(r.output.find(path("none/v.ogv")), std::string::npos) << r.output;
+  // Without a display: a message that says so, not VTK's abort.
+  r = runPalpa("review --session 1 --db " + db + " --snapshot " + path("x.png") + " --at 0",
+               "DISPLAY=");
+  EXPECT_EQ(r.exitCode, 1);
+  EXPECT_NE(r.output.find("no X display"), std::string::npos) << r.output;
+  r = run("train --device script --size 64x64 --trainee only");
+  EXPECT_EQ(r.exitCode, 2);
+  EXPECT_NE(r.output.find("--trainee and --scenario together"), std::string::npos) << r.output;
+}
+
+}  // namespace
+}  // namespace palpa::test

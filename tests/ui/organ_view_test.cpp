@@ -1,0 +1,329 @@
+#include "palpa/ui/organ_view.h"
+
+#include <gtest/gtest.h>
+#include <vtkCamera.h>
+#include <vtkImageData.h>
+#include <vtkNew.h>
+#include <vtkPNGReader.h>
+#include <vtkRenderWindow.h>
+#include <vtkRenderer.h>
+#include <vtkWindowToImageFilter.h>
+
+#include <unistd.h>
+#include <Eigen/Geometry>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "palpa/core/grasp.h"
+#include "palpa/core/load_error.h"
+#include "palpa/core/mesh_bvh.h"
+#include "palpa/core/procedural_shapes.h"
+#include "palpa/core/surface_model.h"
+#include "palpa/ui/lattice_scene.h"
+
+namespace palpa::ui {
+namespace {
+
+// An RGB image read back from the view: width x height, rows bottom up.
+struct Image {
+  int width = 0, height = 0;
+  std::vector<unsigned char> rgb;
+  int at(int x, int y, int c) const { return rgb[3 * (y * width + x) + c]; }
+};
+
+Image grab(OrganView& view) {
+  view.render();
+  vtkNew<vtkWindowToImageFilter> filter;
+  filter->SetInput(view.window());
+  filter->ReadFrontBufferOff();
+  filter->Update();
+  vtkImageData* data = filter->GetOutput();
+  Image image;
+  int dims[3];
+  data->GetDimensions(dims);
+  image.width = dims[0];
+  image.height = dims[1];
+  const auto* p = static_cast<const unsigned char*>(data->GetScalarPointer());
+  const int components = data->GetNumberOfScalarComponents();
+  for (int i = 0; i < image.width * image.height; ++i) {
+    for (int c = 0; c < 3; ++c) image.rgb.push_back(p[components * i + c]);
+  }
+  return image;
+}
+
+// Centroid of the pixels whose channel c differs from the background's by more than 12.
+Eigen::Vector3d channelBlob(const Image& image, const Image& background, int c) {
+  double sx = 0.0, sy = 0.0, n = 0.0;
+  for (int y = 0; y < image.height; ++y) {
+    for (int x = 0; x < image.width; ++x) {
+      if (std::abs(image.at(x, y, c) - background.at(x, y, c)) > 12) {
+        sx += x;
+        sy += y;
+        n += 1.0;
+      }
+    }
+  }
+  return {n > 0 ? sx / n : 0.0, n > 0 ? sy / n : 0.0, n};
+}
+
+ViewOptions smallView(StereoMode stereo = StereoMode::Off, bool offscreen = true) {
+  ViewOptions o;
+  o.width = 320;
+  o.height = 256;
+  o.offscreen = offscreen;
+  o.stereo = stereo;
+  return o;
+}
+
+core::TriangleMesh sphere() {
+  return core::makeSphere(45.0, 24);
+}
+
+TEST(OrganView, WindowRendersTheOrganOnScreen) {
+  OrganView view(smallView(StereoMode::Off, false));
+  const core::TriangleMesh mesh = sphere();
+  LatticeScene scene(view, mesh);
+  view.fitCamera();
+  const Image image = grab(view);
+  ASSERT_EQ(image.width, 320);
+  ASSERT_EQ(image.height, 256);
+  // The organ's flesh colour (red above green and blue) covers the middle, not the corners.
+  int flesh = 0;
+  for (int y = 0; y < image.height; ++y) {
+    for (int x = 0; x < image.width; ++x) {
+      if (image.at(x, y, 0) > image.at(x, y, 1) + 40) ++flesh;
+    }
+  }
+  EXPECT_GT(flesh, image.width * image.height / 10);
+  EXPECT_GT(image.at(160, 128, 0), image.at(160, 128, 1) + 40);
+  EXPECT_LT(image.at(2, 2, 0), image.at(2, 2, 1) + 40);
+}
+
+TEST(OrganView, HudPrintsForceTorqueRatesAndProgress) {
+  HudState hud;
+  hud.force_N = 1.234;
+  hud.torque_Nmm = 12.5;
+  hud.hapticRate_Hz = 998.7;
+  hud.fps = 61.2;
+  hud.scenario = "liver_retract";
+  hud.progress = 0.456;
+  hud.tool = "grasping";
+  const std::string text = hudText(hud);
+  EXPECT_NE(text.find("force    1.23 N"), std::string::npos) << text;
+  EXPECT_NE(text.find("torque    12.5 N*mm"), std::string::npos) << text;
+  EXPECT_NE(text.find("haptic    999 Hz"), std::string::npos) << text;
+  EXPECT_NE(text.find("61 fps"), std::string::npos) << text;
+  EXPECT_NE(text.find("liver_retract  progress  46 %"), std::string::npos) << text;
+  EXPECT_NE(text.find("tool grasping"), std::string::npos) << text;
+  HudState bare;
+  EXPECT_EQ(hudText(bare).find("Hz"), std::string::npos);
+}
+
+TEST(OrganView, AnaglyphPutsTheLeftEyeInRedAndTheRightInCyanWithAHorizontalOffset) {
+  OrganView view(smallView(StereoMode::Anaglyph));
+  EXPECT_EQ(view.stereo(), StereoMode::Anaglyph);
+  const core::TriangleMesh mesh = sphere();
+  view.setSurface(mesh, mesh.positions(), core::SurfaceModel(mesh).normals());
+  view.fitCamera();
+  // Only the tool, halfway to the eye: well in front of the focal point (the sphere's
+  // centre), where the two eyes' views part most.
+  view.setSurface(core::TriangleMesh(), Eigen::Matrix3Xd(3, 0), Eigen::Matrix3Xd(3, 0));
+  const Image background = grab(view);
+  double eye[3];
+  view.renderer()->GetActiveCamera()->GetPosition(eye);
+  core::Pose tip;
+  tip.position = 0.5 * Eigen::Vector3d(eye[0], eye[1], eye[2]);
+  view.setTool(tip, false);
+  const Image image = grab(view);
+  const Eigen::Vector3d red = channelBlob(image, background, 0);
+  const Eigen::Vector3d green = channelBlob(image, background, 1);
+  const Eigen::Vector3d blue = channelBlob(image, background, 2);
+  ASSERT_GT(red.z(), 50.0);
+  ASSERT_GT(blue.z(), 50.0);
+  // Green and blue carry the same eye.
+  EXPECT_NEAR(green.x(), blue.x(), 1.0);
+  // A point nearer than the focal point appears further right to the left eye (crossed
+  // disparity): red, the left eye, lies right of cyan, by several pixels; no vertical offset.
+  EXPECT_GT(red.x() - blue.x(), 3.0);
+  EXPECT_NEAR(red.y(), blue.y(), 1.0);
+  // Mono has no offset between the channels.
+  OrganView mono(smallView(StereoMode::Off));
+  mono.setSurface(mesh, mesh.positions(), core::SurfaceModel(mesh).normals());
+  mono.fitCamera();
+  mono.setSurface(core::TriangleMesh(), Eigen::Matrix3Xd(3, 0), Eigen::Matrix3Xd(3, 0));
+  const Image monoBackground = grab(mono);
+  mono.setTool(tip, false);
+  const Image monoImage = grab(mono);
+  EXPECT_NEAR(channelBlob(monoImage, monoBackground, 0).x(),
+              channelBlob(monoImage, monoBackground, 2).x(), 0.5);
+}
+
+TEST(OrganView, QuadBufferStereoFallsBackToAnaglyphWithANotice) {
+  OrganView offscreen(smallView(StereoMode::CrystalEyes, true));
+  EXPECT_EQ(offscreen.stereo(), StereoMode::Anaglyph);
+  EXPECT_NE(offscreen.stereoNotice().find("anaglyph"), std::string::npos);
+  // Xvfb offers no stereo visual, so a window falls back too.
+  OrganView window(smallView(StereoMode::CrystalEyes, false));
+  EXPECT_EQ(window.stereo(), StereoMode::Anaglyph);
+  EXPECT_NE(window.stereoNotice().find("no quad-buffer"), std::string::npos);
+  const core::TriangleMesh mesh = sphere();
+  LatticeScene scene(window, mesh);
+  window.fitCamera();
+  EXPECT_GT(grab(window).width, 0);
+}
+
+TEST(OrganView, SideBySideAndInterlacedRender) {
+  for (StereoMode mode : {StereoMode::SideBySide, StereoMode::Interlaced}) {
+    OrganView view(smallView(mode));
+    const core::TriangleMesh mesh = sphere();
+    LatticeScene scene(view, mesh);
+    view.fitCamera();
+    const Image image = grab(view);
+    // Side by side: an organ in each half.
+    int left = 0, right = 0;
+    for (int y = 0; y < image.height; ++y) {
+      for (int x = 0; x < image.width; ++x) {
+        if (image.at(x, y, 0) > image.at(x, y, 1) + 40) ++(x < image.width / 2 ? left : right);
+      }
+    }
+    EXPECT_GT(left, 500) << stereoModeName(mode);
+    EXPECT_GT(right, 500) << stereoModeName(mode);
+  }
+}
+
+// A sphere grasped on top and pulled up 12 mm, for the scene tests.
+struct PulledSphere {
+  PulledSphere() : mesh(sphere()), bvh(mesh), grasp(bvh, settings()) {
+    tip.position = Eigen::Vector3d(0, 0, 46);
+    start = grasp.begin(tip);
+    core::Pose pulled = tip;
+    pulled.position.z() += 12.0;
+    for (int k = 0; k < 3000; ++k) grasp.step(pulled);
+    snapshot.positions.resize(3, grasp.lattice().nodeCount());
+    grasp.snapshot(snapshot);
+    snapshot.graspId = 1;
+  }
+  static core::GraspSettings settings() {
+    core::GraspSettings s;
+    s.cells = 4;
+    s.cellSize_mm = 10.0;
+    return s;
+  }
+  core::TriangleMesh mesh;
+  core::MeshBvh bvh;
+  core::Grasp grasp;
+  core::Pose tip;
+  core::GraspStart start;
+  core::LatticeSnapshot snapshot;
+};
+
+TEST(LatticeScene, PulledSnapshotDiffersOnlyWhereTheOrganIsPulled) {
+  PulledSphere s;
+  ASSERT_EQ(s.start.status, core::GraspStatus::Started);
+  OrganView view(smallView());
+  view.showLattice(false);
+  LatticeScene scene(view, s.mesh);
+  view.fitCamera();
+  const Image rest = grab(view);
+  scene.show(s.snapshot, s.grasp.lattice(), s.start.build.marked);
+  ASSERT_NE(scene.surface(), nullptr);
+  const Image pulled = grab(view);
+  // Where may pixels change? Within the lattice region (its cells, rest or pulled) widened by
+  // the longest edge of a triangle touching it, projected to the screen.
+  const Eigen::Matrix3Xd& rp = s.grasp.lattice().restPositions;
+  Eigen::Vector3d lo = rp.rowwise().minCoeff().cwiseMin(s.snapshot.positions.rowwise().minCoeff());
+  Eigen::Vector3d hi = rp.rowwise().maxCoeff().cwiseMax(s.snapshot.positions.rowwise().maxCoeff());
+  lo.array() -= 12.0;
+  hi.array() += 12.0;
+  double x0 = 1e9, x1 = -1e9, y0 = 1e9, y1 = -1e9;
+  vtkRenderer* renderer = view.renderer();
+  for (int c = 0; c < 8; ++c) {
+    renderer->SetWorldPoint((c & 1) != 0 ? hi.x() : lo.x(), (c & 2) != 0 ? hi.y() : lo.y(),
+                            (c & 4) != 0 ? hi.z() : lo.z(), 1.0);
+    renderer->WorldToDisplay();
+    const double* d = renderer->GetDisplayPoint();
+    x0 = std::min(x0, d[0]);
+    x1 = std::max(x1, d[0]);
+    y0 = std::min(y0, d[1]);
+    y1 = std::max(y1, d[1]);
+  }
+  int inside = 0, outside = 0;
+  for (int y = 0; y < rest.height; ++y) {
+    for (int x = 0; x < rest.width; ++x) {
+      int diff = 0;
+      for (int c = 0; c < 3; ++c)
+        diff = std::max(diff, std::abs(rest.at(x, y, c) - pulled.at(x, y, c)));
+      if (diff <= 8) continue;
+      if (x >= x0 - 1 && x <= x1 + 1 && y >= y0 - 1 && y <= y1 + 1) {
+        ++inside;
+      } else {
+        ++outside;
+      }
+    }
+  }
+  EXPECT_GT(inside, 200);
+  EXPECT_EQ(outside, 0);
+  // Back at rest, the image is the rest image again.
+  scene.showRest();
+  const Image again = grab(view);
+  EXPECT_EQ(again.rgb, rest.rgb);
+}
+
+TEST(LatticeScene, OverlayDrawsTheLatticeAndToggles) {
+  PulledSphere s;
+  OrganView view(smallView());
+  LatticeScene scene(view, s.mesh);
+  view.fitCamera();
+  scene.show(s.snapshot, s.grasp.lattice(), s.start.build.marked);
+  ASSERT_TRUE(view.latticeShown());
+  const Image shown = grab(view);
+  view.showLattice(false);
+  const Image hidden = grab(view);
+  // The wireframe is cyan: many more cyan pixels (green and blue well above red) with it.
+  auto cyan = [](const Image& im) {
+    int n = 0;
+    for (int i = 0; i < im.width * im.height; ++i) {
+      if (im.rgb[3 * i + 1] > im.rgb[3 * i] + 60 && im.rgb[3 * i + 2] > im.rgb[3 * i] + 60) ++n;
+    }
+    return n;
+  };
+  EXPECT_GT(cyan(shown), 100);
+  EXPECT_LT(cyan(hidden), cyan(shown) / 10);
+  const LatticeOverlay overlay = makeLatticeOverlay(s.grasp.lattice());
+  EXPECT_EQ(static_cast<int>(overlay.fixedNodes.size()), s.grasp.lattice().fixedCount());
+  EXPECT_GT(overlay.fixedNodes.size(), 0u);
+  EXPECT_EQ(overlay.operationNode, s.grasp.lattice().operationNode);
+  // Each cell has 12 edges and neighbours share theirs, so between 12 and 12 * cells.
+  EXPECT_GE(overlay.edges.size(), 12u);
+  EXPECT_LE(overlay.edges.size(), 12u * s.grasp.lattice().cellCount());
+}
+
+TEST(OrganView, SaveImageWritesAPngAndNamesABadPath) {
+  OrganView view(smallView());
+  const core::TriangleMesh mesh = sphere();
+  LatticeScene scene(view, mesh);
+  view.fitCamera();
+  const std::filesystem::path path = std::filesystem::temp_directory_path() /
+                                     ("palpa_view_" + std::to_string(::getpid()) + ".png");
+  view.saveImage(path.string());
+  vtkNew<vtkPNGReader> reader;
+  reader->SetFileName(path.c_str());
+  reader->Update();
+  int dims[3];
+  reader->GetOutput()->GetDimensions(dims);
+  EXPECT_EQ(dims[0], 320);
+  EXPECT_EQ(dims[1], 256);
+  std::filesystem::remove(path);
+  try {
+    view.saveImage("/nonexistent/dir/x.png");
+    FAIL() << "no throw";
+  } catch (const LoadError& e) {
+    EXPECT_EQ(e.file(), "/nonexistent/dir/x.png");
+  }
+}
+
+}  // namespace
+}  // namespace palpa::ui

@@ -1,0 +1,103 @@
+#pragma once
+
+#include <Eigen/Core>
+#include <array>
+#include <limits>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "palpa/core/lattice.h"
+#include "palpa/core/pose.h"
+#include "palpa/core/triangle_mesh.h"
+#include "palpa/ui/stereo_mode.h"
+
+class vtkRenderWindow;
+class vtkRenderer;
+
+namespace palpa::ui {
+
+struct ViewOptions {
+  int width = 1280;  // [pixels]
+  int height = 1024;
+  bool offscreen = false;  // no window on screen: snapshots, video, key frames
+  StereoMode stereo = StereoMode::Off;
+  std::string title = "Palpa";
+  // The bottom share of the window left free for a chart (review); 0: the view fills it.
+  double chartShare = 0.0;
+};
+
+// The lattice as the overlay draws it, after the paper's Fig. 8: the cells' edges as a
+// wireframe and a sphere on each fixed node; the operation node is marked apart.
+struct LatticeOverlay {
+  std::vector<std::array<int, 2>> edges;  // node pairs one cell edge apart
+  std::vector<int> fixedNodes;
+  int operationNode = -1;
+  double cellSize_mm = 0.0;
+};
+LatticeOverlay makeLatticeOverlay(const core::Lattice& lattice);
+
+// What the HUD prints. NaN hides a field (no scenario, no rate yet).
+struct HudState {
+  double force_N = 0.0;     // on the hand
+  double torque_Nmm = 0.0;  // on the hand
+  double hapticRate_Hz = std::numeric_limits<double>::quiet_NaN();
+  double fps = std::numeric_limits<double>::quiet_NaN();
+  double time_s = std::numeric_limits<double>::quiet_NaN();
+  double progress = std::numeric_limits<double>::quiet_NaN();  // 0..1 of the scenario's task
+  std::string scenario;
+  std::string tool;    // the tool's state: free, grasping, ...
+  std::string notice;  // one line, e.g. the stereo fallback
+};
+std::string hudText(const HudState& hud);
+
+// The 3D view: the organ smooth shaded, the tool cursor, the lattice overlay and the force
+// arrow (drawn over the organ, in a layer above it), and the HUD, in one VTK render window, in
+// any stereo mode. Quad-buffer stereo falls back to
+// anaglyph, with a notice, where the display offers no stereo visual (and always offscreen).
+// UI thread only.
+class OrganView {
+ public:
+  // Throws std::runtime_error when there is no X display to render through.
+  explicit OrganView(const ViewOptions& options);
+  ~OrganView();
+  OrganView(const OrganView&) = delete;
+  OrganView& operator=(const OrganView&) = delete;
+
+  // A new topology (the organ at rest, or the subdivided one of a grasp): 3 x #vertices.
+  void setSurface(const core::TriangleMesh& topology, const Eigen::Matrix3Xd& positions,
+                  const Eigen::Matrix3Xd& normals);
+  // The same topology moved: positions and unit normals, 3 x #vertices.
+  void moveSurface(const Eigen::Matrix3Xd& positions, const Eigen::Matrix3Xd& normals);
+  // The lattice to overlay (null: none), then its node positions (the first `count` columns).
+  void setLattice(const LatticeOverlay* overlay);
+  void moveLattice(const Eigen::Matrix3Xd& nodes, int count);
+  void showLattice(bool shown);
+  bool latticeShown() const noexcept { return m_latticeShown; }
+  void setTool(const core::Pose& tip, bool closed);
+  // The force on the hand [mN], drawn at the tool tip, 10 mm per N.
+  void setForce(const Eigen::Vector3d& at_mm, const Eigen::Vector3d& force_mN);
+  void setHud(const HudState& hud);
+  // Frames the organ at rest from the front-right, above, with +z up.
+  void fitCamera();
+  void render();
+  // The window's image as PNG; throws LoadError naming the path when it cannot be written.
+  void saveImage(const std::string& pngPath);
+
+  StereoMode stereo() const noexcept { return m_stereo; }
+  const std::string& stereoNotice() const noexcept { return m_notice; }
+  const ViewOptions& options() const noexcept { return m_options; }
+  // For the interactive windows, the chart and the video writer (ui only).
+  vtkRenderWindow* window() noexcept;
+  vtkRenderer* renderer() noexcept;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> m_impl;
+  ViewOptions m_options;
+  StereoMode m_stereo = StereoMode::Off;
+  std::string m_notice;
+  bool m_latticeShown = true;
+};
+
+}  // namespace palpa::ui

@@ -1,0 +1,460 @@
+#include "palpa/ui/organ_view.h"
+
+#include <X11/Xlib.h>
+#include <vtkActor.h>
+#include <vtkArrowSource.h>
+#include <vtkCamera.h>
+#include <vtkCellArray.h>
+#include <vtkCylinderSource.h>
+#include <vtkDoubleArray.h>
+#include <vtkGlyph3D.h>
+#include <vtkMatrix4x4.h>
+#include <vtkNew.h>
+#include <vtkPNGWriter.h>
+#include <vtkPointData.h>
+#include <vtkPoints.h>
+#include <vtkPolyData.h>
+#include <vtkPolyDataMapper.h>
+#include <vtkProperty.h>
+#include <vtkRenderWindow.h>
+#include <vtkRenderer.h>
+#include <vtkSphereSource.h>
+#include <vtkTextActor.h>
+#include <vtkTextProperty.h>
+#include <vtkWindowToImageFilter.h>
+
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <stdexcept>
+
+#include "palpa/core/load_error.h"
+
+namespace palpa::ui {
+namespace {
+
+constexpr double kArrow_mmPerN = 10.0;
+
+void requireDisplay() {
+  Display* display = XOpenDisplay(nullptr);
+  if (display == nullptr) {
+    const char* name = std::getenv("DISPLAY");
+    throw std::runtime_error(std::string("no X display to render through (DISPLAY=") +
+                             (name != nullptr ? name : "") +
+                             "); on a headless machine run under xvfb-run, as scripts/run does");
+  }
+  XCloseDisplay(display);
+}
+
+void setPoints(vtkPoints* points, const Eigen::Matrix3Xd& positions, int count) {
+  points->SetNumberOfPoints(count);
+  for (int i = 0; i < count; ++i) {
+    points->SetPoint(i, positions(0, i), positions(1, i), positions(2, i));
+  }
+  points->Modified();
+}
+
+void setNormals(vtkDoubleArray* normals, const Eigen::Matrix3Xd& n) {
+  normals->SetNumberOfTuples(n.cols());
+  for (Eigen::Index i = 0; i < n.cols(); ++i) normals->SetTuple3(i, n(0, i), n(1, i), n(2, i));
+  normals->Modified();
+}
+
+// A rigid transform (rotation q, translation p) with a uniform scale, as a VTK matrix.
+void setMatrix(vtkMatrix4x4* m, const Eigen::Matrix3d& r, const Eigen::Vector3d& p) {
+  for (int i = 0; i < 3; ++i) {
+    for (int j = 0; j < 3; ++j) m->SetElement(i, j, r(i, j));
+    m->SetElement(i, 3, p(i));
+  }
+  m->Modified();
+}
+
+}  // namespace
+
+LatticeOverlay makeLatticeOverlay(const core::Lattice& lattice) {
+  LatticeOverlay overlay;
+  overlay.operationNode = lattice.operationNode;
+  overlay.cellSize_mm = lattice.grid.cellSize;
+  for (const core::Spring& s : lattice.springs) {
+    const Eigen::Vector3i d = (lattice.nodeGrid[s.i] - lattice.nodeGrid[s.j]).cwiseAbs();
+    if (d.sum() == 1) overlay.edges.push_back({s.i, s.j});
+  }
+  for (int n = 0; n < lattice.nodeCount(); ++n) {
+    if (lattice.fixed[n] != 0) overlay.fixedNodes.push_back(n);
+  }
+  return overlay;
+}
+
+std::string hudText(const HudState& hud) {
+  char line[160];
+  std::string text;
+  std::snprintf(line, sizeof line, "force  %6.2f N    torque %7.1f N*mm\n", hud.force_N,
+                hud.torque_Nmm);
+  text += line;
+  if (std::isfinite(hud.hapticRate_Hz) || std::isfinite(hud.fps)) {
+    std::snprintf(line, sizeof line, "haptic %6.0f Hz   view %5.0f fps\n", hud.hapticRate_Hz,
+                  hud.fps);
+    text += line;
+  }
+  if (std::isfinite(hud.time_s)) {
+    std::snprintf(line, sizeof line, "t %8.3f s\n", hud.time_s);
+    text += line;
+  }
+  if (!hud.scenario.empty()) {
+    text += hud.scenario;
+    if (std::isfinite(hud.progress)) {
+      std::snprintf(line, sizeof line, "  progress %3.0f %%", 100.0 * hud.progress);
+      text += line;
+    }
+    text += "\n";
+  }
+  if (!hud.tool.empty()) text += "tool " + hud.tool + "\n";
+  if (!hud.notice.empty()) text += hud.notice + "\n";
+  if (!text.empty()) text.pop_back();
+  return text;
+}
+
+struct OrganView::Impl {
+  vtkNew<vtkRenderWindow> window;
+  vtkNew<vtkRenderer> renderer;
+  // The lattice overlay draws over the organ (a layer above, the same camera) rather than
+  // through a translucent organ, which costs llvmpipe 40% of its frame rate at 1280 x 1024.
+  vtkNew<vtkRenderer> overlay;
+  // The organ.
+  vtkNew<vtkPolyData> surface;
+  vtkNew<vtkPoints> surfacePoints;
+  vtkNew<vtkDoubleArray> surfaceNormals;
+  vtkNew<vtkActor> organ;
+  // The lattice overlay: edges, fixed nodes, the operation node.
+  vtkNew<vtkPolyData> lattice;
+  vtkNew<vtkPoints> latticePoints;
+  vtkNew<vtkActor> latticeEdges;
+  vtkNew<vtkPolyData> fixedNodes;
+  vtkNew<vtkPoints> fixedPoints;
+  vtkNew<vtkSphereSource> fixedSphere;
+  vtkNew<vtkActor> fixedActor;
+  vtkNew<vtkSphereSource> operationSphere;
+  vtkNew<vtkActor> operationActor;
+  std::vector<int> fixedIds;
+  int operationNode = -1;
+  // The tool and the force.
+  vtkNew<vtkActor> tip;
+  vtkNew<vtkActor> shaft;
+  vtkNew<vtkMatrix4x4> toolMatrix;
+  vtkNew<vtkActor> arrow;
+  vtkNew<vtkMatrix4x4> arrowMatrix;
+  vtkNew<vtkTextActor> hud;
+  bool haveLattice = false;
+  Eigen::Vector3d restMin = Eigen::Vector3d::Zero(), restMax = Eigen::Vector3d::Zero();
+};
+
+OrganView::OrganView(const ViewOptions& options)
+    : m_impl(std::make_unique<Impl>()), m_options(options), m_stereo(options.stereo) {
+  requireDisplay();
+  Impl& v = *m_impl;
+  v.window->SetSize(options.width, options.height);
+  v.window->SetWindowName(options.title.c_str());
+  v.window->SetOffScreenRendering(options.offscreen ? 1 : 0);
+  v.window->SetMultiSamples(0);
+  v.window->SetNumberOfLayers(2);
+  v.window->AddRenderer(v.renderer);
+  v.window->AddRenderer(v.overlay);
+  v.renderer->SetViewport(0.0, options.chartShare, 1.0, 1.0);
+  v.overlay->SetViewport(0.0, options.chartShare, 1.0, 1.0);
+  v.overlay->SetLayer(1);
+  v.overlay->InteractiveOff();
+  v.overlay->SetActiveCamera(v.renderer->GetActiveCamera());
+  v.renderer->GradientBackgroundOn();
+  v.renderer->SetBackground(0.10, 0.11, 0.14);
+  v.renderer->SetBackground2(0.26, 0.29, 0.35);
+
+  v.surface->SetPoints(v.surfacePoints);
+  v.surfaceNormals->SetNumberOfComponents(3);
+  v.surfaceNormals->SetName("Normals");
+  v.surface->GetPointData()->SetNormals(v.surfaceNormals);
+  vtkNew<vtkPolyDataMapper> organMapper;
+  organMapper->SetInputData(v.surface);
+  v.organ->SetMapper(organMapper);
+  vtkProperty* flesh = v.organ->GetProperty();
+  flesh->SetInterpolationToGouraud();
+  flesh->SetColor(0.78, 0.36, 0.32);
+  flesh->SetSpecular(0.35);
+  flesh->SetSpecularPower(25.0);
+  v.renderer->AddActor(v.organ);
+
+  v.lattice->SetPoints(v.latticePoints);
+  vtkNew<vtkPolyDataMapper> edgeMapper;
+  edgeMapper->SetInputData(v.lattice);
+  v.latticeEdges->SetMapper(edgeMapper);
+  v.latticeEdges->GetProperty()->SetColor(0.35, 0.95, 1.0);
+  v.latticeEdges->GetProperty()->SetLineWidth(2.0);
+  v.latticeEdges->GetProperty()->LightingOff();
+  v.fixedNodes->SetPoints(v.fixedPoints);
+  v.fixedSphere->SetThetaResolution(12);
+  v.fixedSphere->SetPhiResolution(8);
+  vtkNew<vtkGlyph3D> glyphs;
+  glyphs->SetInputData(v.fixedNodes);
+  glyphs->SetSourceConnection(v.fixedSphere->GetOutputPort());
+  glyphs->ScalingOff();
+  vtkNew<vtkPolyDataMapper> fixedMapper;
+  fixedMapper->SetInputConnection(glyphs->GetOutputPort());
+  v.fixedActor->SetMapper(fixedMapper);
+  v.fixedActor->GetProperty()->SetColor(0.95, 0.85, 0.25);
+  vtkNew<vtkPolyDataMapper> operationMapper;
+  operationMapper->SetInputConnection(v.operationSphere->GetOutputPort());
+  v.operationActor->SetMapper(operationMapper);
+  v.operationActor->GetProperty()->SetColor(1.0, 0.25, 0.2);
+  for (vtkActor* a : {v.latticeEdges.Get(), v.fixedActor.Get(), v.operationActor.Get()}) {
+    a->VisibilityOff();
+    v.overlay->AddActor(a);
+  }
+
+  // The tool: a ball at the tip and a shaft along the stylus' +z.
+  vtkNew<vtkSphereSource> ball;
+  ball->SetRadius(2.5);
+  ball->SetThetaResolution(20);
+  ball->SetPhiResolution(14);
+  vtkNew<vtkPolyDataMapper> ballMapper;
+  ballMapper->SetInputConnection(ball->GetOutputPort());
+  v.tip->SetMapper(ballMapper);
+  vtkNew<vtkCylinderSource> rod;
+  rod->SetRadius(1.2);
+  rod->SetHeight(50.0);
+  rod->SetResolution(16);
+  rod->SetCenter(0.0, 27.5, 0.0);  // along +y from the ball; turned onto +z below
+  vtkNew<vtkPolyDataMapper> rodMapper;
+  rodMapper->SetInputConnection(rod->GetOutputPort());
+  v.shaft->SetMapper(rodMapper);
+  v.shaft->GetProperty()->SetColor(0.75, 0.78, 0.82);
+  v.shaft->GetProperty()->SetSpecular(0.6);
+  v.tip->SetUserMatrix(v.toolMatrix);
+  v.shaft->SetUserMatrix(v.toolMatrix);
+  v.shaft->SetOrientation(90.0, 0.0, 0.0);  // +y onto +z
+  v.renderer->AddActor(v.tip);
+  v.renderer->AddActor(v.shaft);
+  setTool(core::Pose{}, false);
+  v.tip->VisibilityOff();
+  v.shaft->VisibilityOff();
+
+  vtkNew<vtkArrowSource> arrowSource;
+  arrowSource->SetTipResolution(16);
+  arrowSource->SetShaftResolution(16);
+  vtkNew<vtkPolyDataMapper> arrowMapper;
+  arrowMapper->SetInputConnection(arrowSource->GetOutputPort());
+  v.arrow->SetMapper(arrowMapper);
+  v.arrow->SetUserMatrix(v.arrowMatrix);
+  v.arrow->GetProperty()->SetColor(0.3, 1.0, 0.35);
+  v.arrow->VisibilityOff();
+  v.overlay->AddActor(v.arrow);  // over the organ: the force on the hand points into it
+
+  v.hud->GetTextProperty()->SetFontFamilyToCourier();
+  v.hud->GetTextProperty()->SetFontSize(std::max(12, options.height / 56));
+  v.hud->GetTextProperty()->SetColor(0.95, 0.95, 0.95);
+  v.hud->GetTextProperty()->SetVerticalJustificationToTop();
+  v.hud->GetPositionCoordinate()->SetCoordinateSystemToNormalizedViewport();
+  v.hud->SetPosition(0.01, 0.98);
+  v.renderer->AddViewProp(v.hud);
+
+  switch (m_stereo) {
+    case StereoMode::Off:
+      break;
+    case StereoMode::CrystalEyes:
+      if (options.offscreen) {
+        m_stereo = StereoMode::Anaglyph;
+        m_notice =
+            "quad-buffer stereo needs a window on a stereo display: offscreen images "
+            "use anaglyph";
+      } else {
+        v.window->StereoCapableWindowOn();
+        v.window->SetStereoTypeToCrystalEyes();
+        v.window->Start();  // creates the window, asking for a stereo visual
+        if (v.window->GetStereoCapableWindow() == 0) {
+          // Closed again, so that the interactor opens the plain window it then needs.
+          v.window->Finalize();
+          m_stereo = StereoMode::Anaglyph;
+          m_notice =
+              "the display offers no quad-buffer stereo visual: falling back to anaglyph "
+              "(red left, cyan right)";
+        }
+      }
+      break;
+    default:
+      break;
+  }
+  switch (m_stereo) {
+    case StereoMode::Off:
+      break;
+    case StereoMode::CrystalEyes:
+      v.window->SetStereoTypeToCrystalEyes();
+      break;
+    case StereoMode::Anaglyph:
+      v.window->SetStereoTypeToAnaglyph();
+      v.window->SetAnaglyphColorMask(4, 3);  // red to the left eye, green and blue to the right
+      break;
+    case StereoMode::Interlaced:
+      v.window->SetStereoTypeToInterlaced();
+      break;
+    case StereoMode::SideBySide:
+      v.window->SetStereoTypeToSplitViewportHorizontal();
+      break;
+  }
+  v.window->SetStereoRender(m_stereo != StereoMode::Off ? 1 : 0);
+}
+
+OrganView::~OrganView() = default;
+
+void OrganView::setSurface(const core::TriangleMesh& topology, const Eigen::Matrix3Xd& positions,
+                           const Eigen::Matrix3Xd& normals) {
+  Impl& v = *m_impl;
+  vtkNew<vtkCellArray> polys;
+  const Eigen::Matrix3Xi& t = topology.triangles();
+  for (Eigen::Index k = 0; k < t.cols(); ++k) {
+    const vtkIdType ids[3] = {t(0, k), t(1, k), t(2, k)};
+    polys->InsertNextCell(3, ids);
+  }
+  v.surface->SetPolys(polys);
+  if (v.restMin == v.restMax) {
+    v.restMin = positions.rowwise().minCoeff();
+    v.restMax = positions.rowwise().maxCoeff();
+  }
+  moveSurface(positions, normals);
+}
+
+void OrganView::moveSurface(const Eigen::Matrix3Xd& positions, const Eigen::Matrix3Xd& normals) {
+  Impl& v = *m_impl;
+  setPoints(v.surfacePoints, positions, static_cast<int>(positions.cols()));
+  setNormals(v.surfaceNormals, normals);
+  v.surface->Modified();
+}
+
+void OrganView::setLattice(const LatticeOverlay* overlay) {
+  Impl& v = *m_impl;
+  v.haveLattice = overlay != nullptr;
+  if (overlay != nullptr) {
+    vtkNew<vtkCellArray> lines;
+    for (const std::array<int, 2>& e : overlay->edges) {
+      const vtkIdType ids[2] = {e[0], e[1]};
+      lines->InsertNextCell(2, ids);
+    }
+    v.lattice->SetLines(lines);
+    v.fixedIds = overlay->fixedNodes;
+    v.operationNode = overlay->operationNode;
+    v.fixedSphere->SetRadius(0.09 * overlay->cellSize_mm);
+    v.operationSphere->SetRadius(0.14 * overlay->cellSize_mm);
+  }
+  showLattice(m_latticeShown);
+}
+
+void OrganView::moveLattice(const Eigen::Matrix3Xd& nodes, int count) {
+  Impl& v = *m_impl;
+  setPoints(v.latticePoints, nodes, count);
+  v.lattice->Modified();
+  v.fixedPoints->SetNumberOfPoints(static_cast<vtkIdType>(v.fixedIds.size()));
+  for (std::size_t k = 0; k < v.fixedIds.size(); ++k) {
+    const int n = v.fixedIds[k];
+    if (n < count) v.fixedPoints->SetPoint(k, nodes(0, n), nodes(1, n), nodes(2, n));
+  }
+  v.fixedPoints->Modified();
+  v.fixedNodes->Modified();
+  if (v.operationNode >= 0 && v.operationNode < count) {
+    const Eigen::Vector3d p = nodes.col(v.operationNode);
+    v.operationSphere->SetCenter(p.x(), p.y(), p.z());
+  }
+}
+
+void OrganView::showLattice(bool shown) {
+  m_latticeShown = shown;
+  Impl& v = *m_impl;
+  const int visible = shown && v.haveLattice ? 1 : 0;
+  v.latticeEdges->SetVisibility(visible);
+  v.fixedActor->SetVisibility(visible);
+  v.operationActor->SetVisibility(visible && v.operationNode >= 0 ? 1 : 0);
+}
+
+void OrganView::setTool(const core::Pose& tip, bool closed) {
+  Impl& v = *m_impl;
+  setMatrix(v.toolMatrix, tip.orientation.normalized().toRotationMatrix(), tip.position);
+  v.tip->SetVisibility(1);
+  v.shaft->SetVisibility(1);
+  if (closed) {
+    v.tip->GetProperty()->SetColor(1.0, 0.7, 0.15);
+  } else {
+    v.tip->GetProperty()->SetColor(0.55, 0.75, 1.0);
+  }
+}
+
+void OrganView::setForce(const Eigen::Vector3d& at_mm, const Eigen::Vector3d& force_mN) {
+  Impl& v = *m_impl;
+  const double length_mm = kArrow_mmPerN * 1e-3 * force_mN.norm();
+  if (!(length_mm > 0.1) || !at_mm.allFinite()) {
+    v.arrow->VisibilityOff();
+    return;
+  }
+  // The arrow source points along +x with unit length: turn x onto the force, scale it.
+  const Eigen::Vector3d x = force_mN.normalized();
+  const Eigen::Vector3d helper =
+      std::abs(x.z()) < 0.9 ? Eigen::Vector3d::UnitZ() : Eigen::Vector3d::UnitX();
+  const Eigen::Vector3d y = helper.cross(x).normalized();
+  const Eigen::Vector3d z = x.cross(y);
+  Eigen::Matrix3d r;
+  r.col(0) = length_mm * x;
+  r.col(1) = length_mm * y;
+  r.col(2) = length_mm * z;
+  setMatrix(v.arrowMatrix, r, at_mm);
+  v.arrow->VisibilityOn();
+}
+
+void OrganView::setHud(const HudState& hud) {
+  HudState shown = hud;
+  if (shown.notice.empty()) shown.notice = m_notice;
+  m_impl->hud->SetInput(hudText(shown).c_str());
+}
+
+void OrganView::fitCamera() {
+  Impl& v = *m_impl;
+  const Eigen::Vector3d centre = 0.5 * (v.restMin + v.restMax);
+  const double radius = std::max(1.0, 0.5 * (v.restMax - v.restMin).norm());
+  const Eigen::Vector3d direction = Eigen::Vector3d(0.55, -1.0, 0.45).normalized();
+  vtkCamera* camera = v.renderer->GetActiveCamera();
+  camera->SetFocalPoint(centre.x(), centre.y(), centre.z());
+  const Eigen::Vector3d eye = centre + 2.9 * radius * direction;
+  camera->SetPosition(eye.x(), eye.y(), eye.z());
+  camera->SetViewUp(0.0, 0.0, 1.0);
+  camera->OrthogonalizeViewUp();
+  camera->SetViewAngle(30.0);
+  camera->SetEyeAngle(2.0);
+  v.renderer->ResetCameraClippingRange();
+  camera->SetClippingRange(0.2 * radius, 6.0 * radius);
+}
+
+void OrganView::render() {
+  m_impl->window->Render();
+}
+
+void OrganView::saveImage(const std::string& pngPath) {
+  std::FILE* probe = std::fopen(pngPath.c_str(), "wb");
+  if (probe == nullptr) throw LoadError(pngPath, 0, std::strerror(errno));
+  std::fclose(probe);
+  render();
+  vtkNew<vtkWindowToImageFilter> grab;
+  grab->SetInput(m_impl->window);
+  grab->ReadFrontBufferOff();
+  grab->Update();
+  vtkNew<vtkPNGWriter> writer;
+  writer->SetFileName(pngPath.c_str());
+  writer->SetInputConnection(grab->GetOutputPort());
+  writer->Write();
+  if (writer->GetErrorCode() != 0) throw LoadError(pngPath, 0, "could not write the PNG image");
+}
+
+vtkRenderWindow* OrganView::window() noexcept {
+  return m_impl->window;
+}
+
+vtkRenderer* OrganView::renderer() noexcept {
+  return m_impl->renderer;
+}
+
+}  // namespace palpa::ui

@@ -1,0 +1,163 @@
+#include "palpa/ui/trainer_window.h"
+
+#include <vtkCallbackCommand.h>
+#include <vtkCamera.h>
+#include <vtkCommand.h>
+#include <vtkNew.h>
+#include <vtkObjectFactory.h>
+#include <vtkRenderWindow.h>
+#include <vtkRenderWindowInteractor.h>
+#include <vtkRenderer.h>
+
+#include <cmath>
+#include <string>
+
+#include "trainer_style.h"
+
+namespace palpa::ui {
+
+vtkStandardNewMacro(TrainerStyle);
+
+double TrainerStyle::mmPerPixel() const {
+  if (m_view == nullptr) return 0.0;
+  vtkCamera* camera = m_view->renderer()->GetActiveCamera();
+  const int* size = m_view->renderer()->GetSize();
+  const double height = std::max(1, size[1]);
+  const double pi = 3.14159265358979323846;
+  return 2.0 * camera->GetDistance() * std::tan(0.5 * camera->GetViewAngle() * pi / 180.0) / height;
+}
+
+void TrainerStyle::viewAxes(Eigen::Vector3d& right, Eigen::Vector3d& up,
+                            Eigen::Vector3d& back) const {
+  vtkCamera* camera = m_view->renderer()->GetActiveCamera();
+  double projection[3], viewUp[3];
+  camera->GetDirectionOfProjection(projection);
+  camera->GetViewUp(viewUp);
+  back = -Eigen::Vector3d(projection[0], projection[1], projection[2]).normalized();
+  const Eigen::Vector3d upGuess(viewUp[0], viewUp[1], viewUp[2]);
+  right = upGuess.cross(back).normalized();
+  up = back.cross(right);
+}
+
+void TrainerStyle::OnLeftButtonDown() {
+  vtkRenderWindowInteractor* rwi = GetInteractor();
+  m_lastX = rwi->GetEventPosition()[0];
+  m_lastY = rwi->GetEventPosition()[1];
+  if (rwi->GetControlKey() != 0 || m_input == nullptr) {
+    m_drag = Drag::Camera;
+    FindPokedRenderer(m_lastX, m_lastY);
+    if (GetCurrentRenderer() != nullptr) StartRotate();
+    return;
+  }
+  m_drag = rwi->GetShiftKey() != 0 ? Drag::Twist : Drag::Move;
+}
+
+void TrainerStyle::OnLeftButtonUp() {
+  if (m_drag == Drag::Camera && GetState() == VTKIS_ROTATE) EndRotate();
+  m_drag = Drag::None;
+}
+
+void TrainerStyle::OnMouseMove() {
+  if (m_drag != Drag::Move && m_drag != Drag::Twist) {
+    vtkInteractorStyleTrackballCamera::OnMouseMove();
+    return;
+  }
+  const int x = GetInteractor()->GetEventPosition()[0];
+  const int y = GetInteractor()->GetEventPosition()[1];
+  const int dx = x - m_lastX, dy = y - m_lastY;
+  m_lastX = x;
+  m_lastY = y;
+  Eigen::Vector3d right, up, back;
+  viewAxes(right, up, back);
+  if (m_drag == Drag::Move) {
+    const double scale = mmPerPixel();
+    const Eigen::Vector3d delta = scale * (dx * right + dy * up);
+    m_input->moveBy(delta);
+  } else {
+    // Dragging right turns the tool clockwise as the viewer sees it.
+    m_input->twistBy(back, -kTwist_radPerPixel * dx);
+  }
+}
+
+void TrainerStyle::OnMouseWheelForward() {
+  if (m_input == nullptr) return vtkInteractorStyleTrackballCamera::OnMouseWheelForward();
+  Eigen::Vector3d right, up, back;
+  viewAxes(right, up, back);
+  const Eigen::Vector3d delta = -kWheelStep_mm * back;  // away from the viewer, into the scene
+  m_input->moveBy(delta);
+}
+
+void TrainerStyle::OnMouseWheelBackward() {
+  if (m_input == nullptr) return vtkInteractorStyleTrackballCamera::OnMouseWheelBackward();
+  Eigen::Vector3d right, up, back;
+  viewAxes(right, up, back);
+  const Eigen::Vector3d delta = kWheelStep_mm * back;
+  m_input->moveBy(delta);
+}
+
+void TrainerStyle::OnRightButtonDown() {
+  if (m_input != nullptr) m_input->setGrasp(true);
+}
+
+void TrainerStyle::OnRightButtonUp() {
+  if (m_input != nullptr) m_input->setGrasp(false);
+}
+
+void TrainerStyle::OnChar() {
+  // The keys are handled in OnKeyPress; VTK's own (wireframe, stereo, pick...) stay off.
+}
+
+void TrainerStyle::OnKeyPress() {
+  const std::string key =
+      GetInteractor()->GetKeySym() != nullptr ? GetInteractor()->GetKeySym() : "";
+  if (key == "space" && m_input != nullptr) {
+    m_input->setGrasp(!m_input->graspPressed());
+  } else if (key == "l" && m_view != nullptr) {
+    m_view->showLattice(!m_view->latticeShown());
+  } else if (key == "r" && m_view != nullptr) {
+    m_view->fitCamera();
+  } else if (key == "q" || key == "Escape") {
+    m_quit = true;
+  }
+}
+
+namespace {
+
+struct LoopState {
+  const std::function<bool()>* frame = nullptr;
+  TrainerStyle* style = nullptr;
+  OrganView* view = nullptr;
+};
+
+void onTimer(vtkObject* caller, unsigned long, void* clientData, void*) {
+  auto* state = static_cast<LoopState*>(clientData);
+  auto* interactor = static_cast<vtkRenderWindowInteractor*>(caller);
+  if (state->style->quitRequested() || !(*state->frame)()) {
+    interactor->TerminateApp();
+    return;
+  }
+  state->view->render();
+}
+
+}  // namespace
+
+void runTrainerWindow(OrganView& view, PointerInput* input, const std::function<bool()>& frame,
+                      double fps) {
+  vtkNew<vtkRenderWindowInteractor> interactor;
+  vtkNew<TrainerStyle> style;
+  style->setTargets(&view, input);
+  interactor->SetInteractorStyle(style);
+  interactor->SetRenderWindow(view.window());
+  interactor->Initialize();
+  LoopState state{&frame, style, &view};
+  vtkNew<vtkCallbackCommand> timer;
+  timer->SetCallback(onTimer);
+  timer->SetClientData(&state);
+  interactor->AddObserver(vtkCommand::TimerEvent, timer);
+  interactor->CreateRepeatingTimer(static_cast<unsigned long>(1000.0 / std::max(1.0, fps)));
+  view.render();
+  interactor->Start();
+  interactor->SetRenderWindow(nullptr);
+}
+
+}  // namespace palpa::ui
