@@ -3,6 +3,7 @@
 #include <cmath>
 #include <cstdio>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
@@ -24,6 +25,8 @@
 
 namespace palpa::app {
 namespace {
+
+using nlohmann::json;
 
 struct ReviewOptions {
   std::int64_t session = 0;
@@ -57,12 +60,19 @@ int runReview(const ReviewOptions& o) {
   const data::Scenario* scenario = scene.scenario ? &*scene.scenario : nullptr;
   const haptics::ToolSettings tools = sessionTools(scenario, scene.organ.entry, false);
   const haptics::ServoSettings servo = sessionServo(mesh);
-  const haptics::DeviceInfo device = deviceInfoFor(scene.info.device);
+  const haptics::DeviceInfo device = sessionDevice(scene.info);
   ui::ReviewTimeline timeline(sampleTimes(scene.samples));
   ui::HudState hud;
   hud.scenario = scene.info.scenario;
   const std::string label = "session " + std::to_string(o.session);
 
+  if (json::parse(scene.info.parametersJson.empty() ? "{}" : scene.info.parametersJson)
+          .value("realtime", false)) {
+    std::printf(
+        "%s was recorded live: its replay builds each lattice on the tick the grasp "
+        "began, where the live loop handed it over a tick or two later\n",
+        label.c_str());
+  }
   if (!o.snapshot.empty()) {
     if (!std::isfinite(o.at) || o.at < timeline.start() || o.at > timeline.end()) {
       std::fprintf(stderr, "palpa review: --at %g is outside %s, which runs %.3f s to %.3f s\n",
@@ -75,7 +85,7 @@ int runReview(const ReviewOptions& o) {
     const std::vector<haptics::CapturedFrame> frames =
         haptics::captureReplay(bvh, tools, servo, scene.samples, device, ticks);
     OffscreenView out(options, mesh, !o.view.noLattice);
-    showFrame(out.view, out.scene, frames.front(), hud);
+    showFrame(out.view, out.scene, frames.front(), frames.front().sample, hud);
     out.view.saveImage(o.snapshot);
     std::printf("%s at %.3f s (sample %llu, %s): %s\n", label.c_str(), scene.samples[tick].time_s,
                 static_cast<unsigned long long>(tick), ui::stereoModeName(out.view.stereo()),
@@ -97,8 +107,11 @@ int runReview(const ReviewOptions& o) {
         haptics::captureReplay(bvh, tools, servo, scene.samples, device, ticks);
     OffscreenView out(options, mesh, !o.view.noLattice);
     ui::ViewVideo video(out.view, o.video, o.fps);
-    for (const haptics::CapturedFrame& frame : frames) {
-      showFrame(out.view, out.scene, frame, hud);
+    // One frame per step of session time, repeated where the samples have a gap.
+    auto frame = frames.begin();
+    for (const std::uint64_t tick : ticks) {
+      while (frame + 1 != frames.end() && frame->tick < tick) ++frame;
+      showFrame(out.view, out.scene, *frame, frame->sample, hud);
       video.addFrame();
     }
     video.finish();
@@ -108,7 +121,7 @@ int runReview(const ReviewOptions& o) {
     return 0;
   }
 
-  // The window: the lattice state every 10 ms of the session, the chart of every sample.
+  // The window: the lattice state of every 10th sample, the chart of every sample.
   const std::uint64_t stride = 10;
   std::vector<std::uint64_t> ticks;
   for (std::uint64_t k = 0; k < scene.samples.size(); k += stride) ticks.push_back(k);
@@ -140,9 +153,11 @@ int runReview(const ReviewOptions& o) {
   hud.notice = ui::kReviewControls;
   std::printf("%s\n", ui::kReviewControls);
   if (!view.stereoNotice().empty()) std::printf("%s\n", view.stereoNotice().c_str());
+  // The lattice of the newest captured tick at or before the timeline's sample; the tool, the
+  // force and the HUD of that sample itself.
   ui::runReviewWindow(view, chart, timeline, [&](double) {
     const std::size_t k = std::min(frames.size() - 1, timeline.index() / stride);
-    showFrame(view, lattice, frames[k], hud);
+    showFrame(view, lattice, frames[k], scene.samples[timeline.index()], hud);
   });
   return 0;
 }

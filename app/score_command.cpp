@@ -61,7 +61,12 @@ extern "C" void onSignal(int) {
 // scores the session from what was recorded.
 int runScore(const ScoreOptions& o) {
   const std::string dbPath = o.db.empty() ? data::SessionStore::defaultPath() : o.db;
-  if (!o.images.empty()) viewOptions(o.view);  // a bad --size or --stereo fails before the run
+  if (!o.images.empty()) {
+    // A bad --size or --stereo, an unwritable folder or no display fail before the run.
+    viewOptions(o.view);
+    makeKeyFrameFolder(o.images);
+    ui::requireDisplay();
+  }
   data::SessionStore store(dbPath);
   if (store.interruptedAtOpen() > 0 && !o.quiet) {
     std::printf("%d session(s) left running by a process that died are now marked interrupted\n",
@@ -86,7 +91,9 @@ int runScore(const ScoreOptions& o) {
   std::unique_ptr<haptics::Device> device;
   std::uint64_t ticks = 0;
   std::string input;
-  const haptics::DeviceInfo info = haptics::phantomPremium15_6Dof();
+  // A replay renders through the recorded device's limits, as the session did.
+  const haptics::DeviceInfo info =
+      replayed ? sessionDevice(replayed->info) : haptics::phantomPremium15_6Dof();
   if (replayed) {
     ticks = replayed->samples.size();
     device = std::make_unique<haptics::ReplayDevice>(replayed->samples, info);
@@ -126,12 +133,11 @@ int runScore(const ScoreOptions& o) {
   start.organJson = organs::organEntryJson(organ.entry).dump();
   start.device = "scripted: " + info.name;
   start.appVersion = PALPA_VERSION;
-  start.parametersJson = json{
-      {"organ", organName},
-      {"input", input},
-      {"realtime", o.realtime},
-      {"replay_of",
-       o.replay}}.dump();
+  json parameters = sessionParameters(organName, replayed ? replayed->source : o.source, info);
+  parameters["input"] = input;
+  parameters["realtime"] = o.realtime;
+  parameters["replay_of"] = o.replay;
+  start.parametersJson = parameters.dump();
   const std::int64_t session = store.beginSession(start);
   data::Recorder recorder(dbPath, session, loop.samples());
   if (!o.quiet) {
@@ -194,7 +200,7 @@ int runScore(const ScoreOptions& o) {
     source.samples = &samples;
     source.scenario = scenario.name;
     ui::ViewOptions view = viewOptions(o.view);
-    keyFrames = writeKeyFrames(source, o.images, view);
+    keyFrames = writeKeyFrames(source, o.images, view, !o.view.noLattice);
     if (!o.quiet) {
       std::printf("key frames:\n");
       for (const std::string& path : keyFrames) std::printf("  %s\n", path.c_str());

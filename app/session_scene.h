@@ -1,6 +1,7 @@
 #pragma once
 
 #include <cstdint>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 #include <vector>
@@ -9,6 +10,7 @@
 #include "palpa/core/servo_sample.h"
 #include "palpa/data/scenario.h"
 #include "palpa/data/session_store.h"
+#include "palpa/haptics/device_info.h"
 #include "palpa/haptics/servo_loop.h"
 #include "palpa/haptics/tool_machine.h"
 
@@ -21,6 +23,7 @@ struct SessionScene {
   std::vector<core::ServoSample> samples;
   std::optional<data::Scenario> scenario;  // absent for a session recorded without one
   std::string organName;
+  MeshSourceOptions source;  // how the organ's mesh file was scaled
   ResolvedOrgan organ;
 };
 // Throws LoadError naming the database for an unknown session or one without samples.
@@ -29,6 +32,19 @@ SessionScene loadSessionScene(data::SessionStore& store, const std::string& dbPa
                               const MeshSourceOptions& source);
 // The organ's material as a session recorded it (organEntryJson), over the catalog's.
 void applyOrganSnapshot(const std::string& organJson, organs::OrganEntry& entry);
+
+// What a session records of its run beyond the store's columns (SessionStart::parametersJson):
+// the organ as named, how its mesh file was scaled, and the device's figures, so that a replay
+// loads the same mesh and applies the same safety limits.
+nlohmann::json sessionParameters(const std::string& organName, const MeshSourceOptions& source,
+                                 const haptics::DeviceInfo& device);
+// The device a session ran with: its recorded figures, else (older sessions) by name.
+haptics::DeviceInfo sessionDevice(const data::SessionInfo& info);
+
+// The mouse stylus' figures: the PHANToM Premium's force limits (what a trainee will hold),
+// with a workspace that encloses the organ, 60 mm beyond it on every side, about the device
+// origin at its centre (sessionServo).
+haptics::DeviceInfo mouseDeviceInfo(const core::TriangleMesh& mesh);
 
 // The tools and the loop as every session runs them, so that a replay reproduces it: the
 // scenario's tool (grasp, or probe for a probe task), the organ's material, and the device's

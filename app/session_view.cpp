@@ -37,12 +37,6 @@ std::int64_t firstNearPeak(const std::vector<double>& value, double least) {
 
 }  // namespace
 
-haptics::DeviceInfo deviceInfoFor(const std::string& deviceName) {
-  const haptics::DeviceInfo touch = haptics::touchDevice();
-  if (deviceName.find(touch.name) != std::string::npos) return touch;
-  return haptics::phantomPremium15_6Dof();
-}
-
 std::vector<KeyFrame> chooseKeyFrames(std::span<const core::ServoSample> samples) {
   std::vector<KeyFrame> frames;
   if (samples.empty()) return frames;
@@ -85,8 +79,7 @@ std::vector<KeyFrame> chooseKeyFrames(std::span<const core::ServoSample> samples
 }
 
 void showFrame(ui::OrganView& view, ui::LatticeScene& scene, const haptics::CapturedFrame& frame,
-               ui::HudState hud) {
-  const core::ServoSample& s = frame.sample;
+               const core::ServoSample& s, ui::HudState hud) {
   if (frame.model != nullptr && frame.lattice.nodes > 0) {
     scene.show(frame.lattice, frame.model->lattice, frame.model->marked);
   } else {
@@ -121,11 +114,15 @@ OffscreenView::OffscreenView(ui::ViewOptions options, const core::TriangleMesh& 
   view.fitCamera();
 }
 
-std::vector<std::string> writeKeyFrames(const ReplaySource& source, const std::string& dir,
-                                        const ui::ViewOptions& options) {
+void makeKeyFrameFolder(const std::string& dir) {
   std::error_code error;
   std::filesystem::create_directories(dir, error);
   if (error) throw LoadError(dir, 0, "cannot create the folder: " + error.message());
+}
+
+std::vector<std::string> writeKeyFrames(const ReplaySource& source, const std::string& dir,
+                                        const ui::ViewOptions& options, bool lattice) {
+  makeKeyFrameFolder(dir);
   const std::vector<KeyFrame> keys = chooseKeyFrames(*source.samples);
   std::vector<std::uint64_t> ticks;
   for (const KeyFrame& k : keys) ticks.push_back(k.tick);
@@ -133,7 +130,7 @@ std::vector<std::string> writeKeyFrames(const ReplaySource& source, const std::s
   ticks.erase(std::unique(ticks.begin(), ticks.end()), ticks.end());
   const std::vector<haptics::CapturedFrame> frames = haptics::captureReplay(
       *source.bvh, source.tools, source.servo, *source.samples, source.device, ticks);
-  OffscreenView out(options, *source.mesh);
+  OffscreenView out(options, *source.mesh, lattice);
   std::vector<std::string> paths;
   for (const KeyFrame& key : keys) {
     for (const haptics::CapturedFrame& frame : frames) {
@@ -141,7 +138,7 @@ std::vector<std::string> writeKeyFrames(const ReplaySource& source, const std::s
       ui::HudState hud;
       hud.scenario = source.scenario;
       hud.notice = key.name;
-      showFrame(out.view, out.scene, frame, hud);
+      showFrame(out.view, out.scene, frame, frame.sample, hud);
       const std::string path = (std::filesystem::path(dir) / (key.name + ".png")).string();
       out.view.saveImage(path);
       paths.push_back(path);

@@ -15,9 +15,6 @@
 
 namespace palpa::app {
 
-// The device a session names (SessionStart::device), for a replay with its safety limits.
-haptics::DeviceInfo deviceInfoFor(const std::string& deviceName);
-
 // One moment of a run worth a picture, by sample index.
 struct KeyFrame {
   std::string name;  // rest, pulled (or pressed), twisted, peak_force, end
@@ -29,10 +26,10 @@ struct KeyFrame {
 // peak_force: the largest force in the tissue; end: the last sample.
 std::vector<KeyFrame> chooseKeyFrames(std::span<const core::ServoSample> samples);
 
-// Puts a replayed tick on the view: the surface following the lattice (or at rest), the tool,
-// the force on the hand, and the HUD with `hud`'s other fields.
+// Puts a replayed tick on the view: the surface following the frame's lattice (or at rest),
+// and from `sample` the tool, the force on the hand, and the HUD with `hud`'s other fields.
 void showFrame(ui::OrganView& view, ui::LatticeScene& scene, const haptics::CapturedFrame& frame,
-               ui::HudState hud);
+               const core::ServoSample& sample, ui::HudState hud);
 
 // An offscreen view of an organ for replayed frames, framed at rest.
 struct OffscreenView {
@@ -51,9 +48,11 @@ struct ReplaySource {
   const std::vector<core::ServoSample>* samples = nullptr;
   std::string scenario;  // for the HUD
 };
+// Creates the key frames' folder; throws LoadError naming it when that fails.
+void makeKeyFrameFolder(const std::string& dir);
 // Renders the key frames offscreen into dir/NAME.png (the folder is created) and returns the
 // paths. Throws LoadError naming the folder or file when it cannot be written.
 std::vector<std::string> writeKeyFrames(const ReplaySource& source, const std::string& dir,
-                                        const ui::ViewOptions& options);
+                                        const ui::ViewOptions& options, bool lattice = true);
 
 }  // namespace palpa::app

@@ -2,10 +2,12 @@
 #include <algorithm>
 #include <array>
 #include <atomic>
+#include <cerrno>
 #include <chrono>
 #include <cmath>
 #include <csignal>
 #include <cstdio>
+#include <cstring>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <optional>
@@ -16,6 +18,7 @@
 #include "commands.h"
 #include "json_file.h"
 #include "organ_options.h"
+#include "palpa/core/load_error.h"
 #include "palpa/core/mesh_bvh.h"
 #include "palpa/data/metrics.h"
 #include "palpa/data/recorder.h"
@@ -77,6 +80,10 @@ class MouseInput final : public ui::PointerInput {
   haptics::MouseDevice& m_device;
 };
 
+bool inContact(const core::ServoSample& s) {
+  return s.tool == core::ToolState::Grasping || s.tool == core::ToolState::Probing;
+}
+
 double norm3(const double* v) {
   return std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
 }
@@ -96,6 +103,17 @@ int runTrain(const TrainOptions& o) {
     std::fprintf(stderr, "palpa train: give --trainee and --scenario together to record\n");
     return 2;
   }
+  if (o.offscreen && o.device != "script" && o.seconds <= 0.0) {
+    std::fprintf(stderr, "palpa train: --offscreen has no window to quit: give --seconds\n");
+    return 2;
+  }
+  if (!o.snapshot.empty()) {
+    // Fails here rather than after the session, so that a bad path loses nothing.
+    std::FILE* probe = std::fopen(o.snapshot.c_str(), "ab");
+    if (probe == nullptr) throw LoadError(o.snapshot, 0, std::strerror(errno));
+    std::fclose(probe);
+  }
+  ui::requireDisplay();
   std::optional<data::Scenario> scenario;
   if (!o.scenario.empty()) scenario = data::resolveScenario(o.scenario);
   // --organ, else the scenario's, else the built-in liver.
@@ -113,7 +131,7 @@ int runTrain(const TrainOptions& o) {
   const Eigen::Vector3d hi = mesh.positions().rowwise().maxCoeff();
   if (o.device == "mouse") {
     const Eigen::Vector3d start(0.5 * (lo.x() + hi.x()), 0.5 * (lo.y() + hi.y()), hi.z() + 15.0);
-    auto m = std::make_unique<haptics::MouseDevice>(start, haptics::touchDevice());
+    auto m = std::make_unique<haptics::MouseDevice>(start, mouseDeviceInfo(mesh));
     mouse = m.get();
     device = std::move(m);
   } else if (o.device == "phantom") {
@@ -163,10 +181,12 @@ int runTrain(const TrainOptions& o) {
     start.scenarioJson = data::scenarioJson(*scenario);
     start.organ = organ.entry.name;
     start.organJson = organs::organEntryJson(organ.entry).dump();
-    start.device = (mouse != nullptr ? "mouse: " : o.device + ": ") + device->info().name;
+    start.device = o.device + ": " + device->info().name;
     start.appVersion = PALPA_VERSION;
-    start.parametersJson =
-        nlohmann::json{{"organ", organName}, {"input", o.device}, {"realtime", true}}.dump();
+    nlohmann::json parameters = sessionParameters(organName, o.source, device->info());
+    parameters["input"] = o.device;
+    parameters["realtime"] = true;
+    start.parametersJson = parameters.dump();
     session = store->beginSession(start);
     recorder = std::make_unique<data::Recorder>(dbPath, session, loop.samples());
     recorder->start();
@@ -186,6 +206,7 @@ int runTrain(const TrainOptions& o) {
   double fps = std::numeric_limits<double>::quiet_NaN();
   double progress = std::numeric_limits<double>::quiet_NaN();
   std::uint64_t lastTick = ~0ull;
+  bool haveSample = false;
   auto frame = [&]() -> bool {
     core::TripleBuffer<core::LatticeSnapshot>& lattice = loop.lattice();
     lattice.take();
@@ -198,7 +219,8 @@ int runTrain(const TrainOptions& o) {
     } else {
       scene.showRest();
     }
-    loop.latestSample().take();
+    // Until the loop has published a sample, the buffer's slot is no sample at all.
+    haveSample = loop.latestSample().take() || haveSample;
     const core::ServoSample& s = loop.latestSample().front();
     if (!record) {
       // Nobody records: empty the ring so that it never counts an overflow.
@@ -212,8 +234,16 @@ int runTrain(const TrainOptions& o) {
         Eigen::Quaterniond(s.orientation[0], s.orientation[1], s.orientation[2], s.orientation[3]);
     view.setTool(tip, s.tool == core::ToolState::Grasping || s.tool == core::ToolState::Building);
     view.setForce(tip.position, Eigen::Vector3d(s.force_mN[0], s.force_mN[1], s.force_mN[2]));
-    if (scenario && s.tick != lastTick) {
-      history.push_back(s);
+    if (scenario && haveSample && s.tick != lastTick) {
+      // A sample a frame: the tick that started a grasp or a contact is seldom among them, so
+      // its event is marked on the first sample that shows the tool in it.
+      core::ServoSample kept = s;
+      const bool was = !history.empty() && inContact(history.back());
+      if (inContact(s) && (!was || history.back().graspId != s.graspId)) {
+        kept.toolEvents |=
+            s.tool == core::ToolState::Probing ? core::kContactStarted : core::kGraspStarted;
+      }
+      history.push_back(kept);
       lastTick = s.tick;
       if (history.size() % 15 == 0) {
         progress = data::metricValue(data::computeMetrics(history, *scenario), "task_progress");
@@ -254,12 +284,12 @@ int runTrain(const TrainOptions& o) {
   std::signal(SIGTERM, onTrainSignal);
   loop.start();
   std::unique_ptr<MouseInput> input;
-  if (mouse != nullptr && !o.offscreen) {
-    input = std::make_unique<MouseInput>(*mouse);
-    std::printf("%s\n", ui::kTrainerControls);
+  if (mouse != nullptr) input = std::make_unique<MouseInput>(*mouse);
+  if (!o.offscreen) {
+    if (input != nullptr) std::printf("%s\n", ui::kTrainerControls);
     ui::runTrainerWindow(view, input.get(), frame, o.fps);
   } else {
-    // A scripted hand (or an offscreen run): frames as fast as they render, or at --fps.
+    // Offscreen: frames as fast as they render, or at --fps.
     const double period_s = o.fps > 0.0 ? 1.0 / o.fps : 0.0;
     Clock::time_point next = Clock::now();
     while (frame()) {
@@ -275,10 +305,6 @@ int runTrain(const TrainOptions& o) {
   std::signal(SIGINT, SIG_DFL);
   std::signal(SIGTERM, SIG_DFL);
   const double wall_s = std::chrono::duration<double>(Clock::now() - began).count();
-  if (!o.snapshot.empty()) {
-    frame();
-    view.saveImage(o.snapshot);
-  }
   const haptics::ServoStats stats = loop.stats();
   // The first frame's time includes the set-up; leave it out of the frame statistics.
   if (!frameTimes_s.empty()) frameTimes_s.erase(frameTimes_s.begin());
@@ -313,6 +339,10 @@ int runTrain(const TrainOptions& o) {
     result["session"] = session;
     result["score"] = score.total;
     code = lost ? 1 : 0;
+  }
+  if (!o.snapshot.empty()) {
+    frame();
+    view.saveImage(o.snapshot);
   }
   if (!o.jsonPath.empty()) writeJsonFile(o.jsonPath, result);
   return g_stop.load() ? 130 : code;

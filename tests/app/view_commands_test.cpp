@@ -169,6 +169,56 @@ TEST_F(ViewCommands, ScoreWritesKeyFramesOfRestPullAndTwist) {
   EXPECT_LT(cyan(rest), 5);
 }
 
+TEST_F(ViewCommands, MouseSessionRecordsItsDeviceAndReplaysThroughIt) {
+  const Result r = run("train --device mouse --offscreen --seconds 0.3 --size 64x64 --scenario "
+                       "sphere_retract --trainee m --db " +
+                       path("m.db"));
+  ASSERT_EQ(r.exitCode, 0) << r.output;
+  // The replay takes the recorded figures: a workspace 60 mm beyond the sphere (radius 45).
+  const Result replay = run("score --replay 1 --trainee r --quiet --db " + path("m.db") +
+                            " --json " + path("r.json"));
+  ASSERT_EQ(replay.exitCode, 0) << replay.output;
+  const Result sessions = run("sessions --db " + path("m.db") + " --json " + path("s.json"));
+  ASSERT_EQ(sessions.exitCode, 0) << sessions.output;
+  const nlohmann::json listed = readJson(path("s.json"));
+  ASSERT_GE(listed.size(), 2u);
+  EXPECT_EQ(listed[0]["device"], "mouse: PHANToM Premium 1.5 limits") << listed.dump();
+  // The replay renders through the recorded device, and records the same figures again.
+  EXPECT_EQ(listed[1]["device"], "scripted: PHANToM Premium 1.5 limits") << listed.dump();
+  // An offscreen mouse has no window to quit from.
+  const Result endless = run("train --device mouse --offscreen --size 64x64");
+  EXPECT_EQ(endless.exitCode, 2);
+  EXPECT_NE(endless.output.find("give --seconds"), std::string::npos) << endless.output;
+}
+
+TEST_F(ViewCommands, KeyFramesWithoutTheLatticeAndABadSnapshotPathLosesNothing) {
+  const Result r = run("score --scenario liver_pull_twist --trainee k --quiet --size 320x256 "
+                       "--no-lattice --db " +
+                       path("k.db") + " --images " + path("frames"));
+  ASSERT_EQ(r.exitCode, 0) << r.output;
+  const Png twisted = readPng(path("frames/twisted.png"));
+  int cyan = 0;
+  for (int i = 0; i < twisted.width * twisted.height; ++i) {
+    if (twisted.rgb[3 * i + 1] > twisted.rgb[3 * i] + 60 &&
+        twisted.rgb[3 * i + 2] > twisted.rgb[3 * i] + 60) {
+      ++cyan;
+    }
+  }
+  EXPECT_LT(cyan, 5);
+  // A snapshot that cannot be written fails before a session is begun.
+  const Result bad = run("train --device script --scenario sphere_retract --trainee t --size "
+                         "64x64 --snapshot /nonexistent/w.png --db " +
+                         path("t.db"));
+  EXPECT_EQ(bad.exitCode, 2);
+  EXPECT_NE(bad.output.find("/nonexistent/w.png"), std::string::npos) << bad.output;
+  EXPECT_FALSE(std::filesystem::exists(path("t.db")));
+  // Key frames into a folder that cannot be made fail before the run too.
+  const Result folder = run("score --scenario sphere_retract --trainee k --quiet --db " +
+                            path("f.db") + " --images /proc/frames");
+  EXPECT_EQ(folder.exitCode, 2);
+  EXPECT_NE(folder.output.find("/proc/frames"), std::string::npos) << folder.output;
+}
+
 TEST_F(ViewCommands, BadInputGetsAClearErrorAndExitCode) {
   const std::string db = recordSphere();
   Result r = run("review --session 1 --db " + db + " --snapshot " + path("x.png") + " --at 30");

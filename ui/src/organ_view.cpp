@@ -37,17 +37,6 @@ namespace {
 
 constexpr double kArrow_mmPerN = 10.0;
 
-void requireDisplay() {
-  Display* display = XOpenDisplay(nullptr);
-  if (display == nullptr) {
-    const char* name = std::getenv("DISPLAY");
-    throw std::runtime_error(std::string("no X display to render through (DISPLAY=") +
-                             (name != nullptr ? name : "") +
-                             "); on a headless machine run under xvfb-run, as scripts/run does");
-  }
-  XCloseDisplay(display);
-}
-
 void setPoints(vtkPoints* points, const Eigen::Matrix3Xd& positions, int count) {
   points->SetNumberOfPoints(count);
   for (int i = 0; i < count; ++i) {
@@ -72,6 +61,17 @@ void setMatrix(vtkMatrix4x4* m, const Eigen::Matrix3d& r, const Eigen::Vector3d&
 }
 
 }  // namespace
+
+void requireDisplay() {
+  Display* display = XOpenDisplay(nullptr);
+  if (display == nullptr) {
+    const char* name = std::getenv("DISPLAY");
+    throw std::runtime_error(std::string("no X display to render through (DISPLAY=") +
+                             (name != nullptr ? name : "") +
+                             "); on a headless machine run under xvfb-run, as scripts/run does");
+  }
+  XCloseDisplay(display);
+}
 
 LatticeOverlay makeLatticeOverlay(const core::Lattice& lattice) {
   LatticeOverlay overlay;

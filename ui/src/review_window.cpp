@@ -128,6 +128,8 @@ void runReviewWindow(OrganView& view, ForceChart& chart, ReviewTimeline& timelin
   widget->SetInteractor(interactor);
   widget->SetRepresentation(slider);
   widget->SetAnimationModeToJump();
+  // On the view's renderer: enabling would pick the renderer under the last event, the chart.
+  widget->SetCurrentRenderer(view.renderer());
   widget->EnabledOn();
 
   ReviewState state;
@@ -146,7 +148,9 @@ void runReviewWindow(OrganView& view, ForceChart& chart, ReviewTimeline& timelin
   timer->SetCallback(onTimer);
   timer->SetClientData(&state);
   interactor->AddObserver(vtkCommand::TimerEvent, timer);
-  interactor->CreateRepeatingTimer(static_cast<unsigned long>(1000.0 / std::max(1.0, fps)));
+  // fps <= 0: as fast as frames render (a 1 ms timer).
+  interactor->CreateRepeatingTimer(
+      fps > 0.0 ? static_cast<unsigned long>(std::max(1.0, 1000.0 / fps)) : 1ul);
   showNow(state);
   interactor->Start();
   widget->EnabledOff();

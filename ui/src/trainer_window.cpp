@@ -154,7 +154,9 @@ void runTrainerWindow(OrganView& view, PointerInput* input, const std::function<
   timer->SetCallback(onTimer);
   timer->SetClientData(&state);
   interactor->AddObserver(vtkCommand::TimerEvent, timer);
-  interactor->CreateRepeatingTimer(static_cast<unsigned long>(1000.0 / std::max(1.0, fps)));
+  // fps <= 0: as fast as frames render (a 1 ms timer).
+  interactor->CreateRepeatingTimer(
+      fps > 0.0 ? static_cast<unsigned long>(std::max(1.0, 1000.0 / fps)) : 1ul);
   view.render();
   interactor->Start();
   interactor->SetRenderWindow(nullptr);

@@ -17,6 +17,10 @@ class vtkRenderer;
 
 namespace palpa::ui {
 
+// Throws std::runtime_error, saying how to get one, when there is no X display to render
+// through (VTK would abort the process).
+void requireDisplay();
+
 struct ViewOptions {
   int width = 1280;  // [pixels]
   int height = 1024;
