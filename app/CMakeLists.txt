@@ -1,5 +1,17 @@
+# palpa bench's sections: the measurements behind the report (core, haptics and the organs).
+add_library(palpa_bench STATIC
+  bench/accuracy.cpp
+  bench/paper_tables.cpp
+  bench/servo_period.cpp
+  bench/stability.cpp
+)
+target_include_directories(palpa_bench PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(palpa_bench PUBLIC palpa_core palpa_haptics palpa_organs palpa_data
+                                  nlohmann_json::nlohmann_json)
+
 # The palpa command: wiring only.
 add_executable(palpa
+  bench_command.cpp
   main.cpp
   organ_options.cpp
   organs_command.cpp
@@ -14,6 +26,6 @@ add_executable(palpa
   train_command.cpp
   view_options.cpp
 )
-target_link_libraries(palpa PRIVATE palpa_core palpa_haptics palpa_organs palpa_data palpa_ui CLI11::CLI11
+target_link_libraries(palpa PRIVATE palpa_core palpa_haptics palpa_organs palpa_data palpa_ui palpa_bench CLI11::CLI11
                                     nlohmann_json::nlohmann_json)
 target_compile_definitions(palpa PRIVATE PALPA_VERSION="${PROJECT_VERSION}")

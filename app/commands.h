@@ -17,5 +17,6 @@ Action addScoreCommand(CLI::App& app);
 Action addSessionsCommands(CLI::App& app);
 Action addTrainCommand(CLI::App& app);
 Action addReviewCommand(CLI::App& app);
+Action addBenchCommand(CLI::App& app);
 
 }  // namespace palpa::app

@@ -22,6 +22,8 @@ int main(int argc, char** argv) {
   commands.emplace_back(app.get_subcommand("train"), train);
   const palpa::app::Action review = palpa::app::addReviewCommand(app);
   commands.emplace_back(app.get_subcommand("review"), review);
+  const palpa::app::Action bench = palpa::app::addBenchCommand(app);
+  commands.emplace_back(app.get_subcommand("bench"), bench);
   const palpa::app::Action lists = palpa::app::addSessionsCommands(app);
   for (const char* name : {"sessions", "trainees", "report"}) {
     commands.emplace_back(app.get_subcommand(name), lists);

@@ -9,10 +9,10 @@
 #include <thread>
 #include <vector>
 
+#include "bench/servo_run.h"
 #include "commands.h"
 #include "json_file.h"
 #include "organ_options.h"
-#include "palpa/core/surface_model.h"
 #include "palpa/haptics/keyframe_script.h"
 #include "palpa/haptics/scripted_device.h"
 #include "palpa/haptics/servo_loop.h"
@@ -34,63 +34,9 @@ struct ServoCheckOptions {
   std::string jsonPath;
 };
 
-// Grasp the top of the organ, pull 10 mm, twist 45 degrees, hold and let go, every 3 s, for
-// as long as the check runs: each cycle starts a new lattice. The probe instead presses 8 mm
-// into the top and comes back out.
-std::string cycleScript(const core::TriangleMesh& mesh, double seconds, haptics::ToolMode tool) {
-  Eigen::Index top = 0;
-  mesh.positions().row(2).maxCoeff(&top);
-  const Eigen::Vector3d p = mesh.positions().col(top);
-  const int cycles = std::max(1, static_cast<int>(std::ceil(seconds / 3.0)));
-  json steps = json::array();
-  for (int c = 0; c < cycles; ++c) {
-    if (tool == haptics::ToolMode::Probe) {
-      steps.push_back({{"move_mm", {0, 0, -28}}, {"over_s", 1.4}});
-      steps.push_back({{"hold_s", 0.6}});
-      steps.push_back({{"move_mm", {0, 0, 28}}, {"over_s", 1.0}});
-      continue;
-    }
-    steps.push_back({{"grasp_at_mm", {p.x(), p.y(), p.z() + 1.0}}, {"approach_s", 0.3}});
-    steps.push_back({{"move_mm", {0, 0, 10}}, {"over_s", 1.0}});
-    steps.push_back({{"twist_deg", 45}, {"axis", {0, 0, 1}}, {"over_s", 0.7}});
-    steps.push_back({{"hold_s", 0.5}});
-    steps.push_back({{"release", true}});
-    steps.push_back({{"twist_deg", -45}, {"axis", {0, 0, 1}}, {"over_s", 0.2}});
-    steps.push_back({{"move_mm", {0, 0, 9}}, {"over_s", 0.3}});
-  }
-  const json script = {{"start", {{"position_mm", {p.x(), p.y(), p.z() + 20.0}}}},
-                       {"steps", steps}};
-  return script.dump();
-}
-
 json summaryJson(const haptics::PeriodSummary& s) {
   return {{"p50", s.p50_us}, {"p99", s.p99_us},   {"p999", s.p999_us},
           {"max", s.max_us}, {"mean", s.mean_us}, {"count", s.count}};
-}
-
-// The render side as a busy renderer has it: redraws as fast as it can, taking the newest
-// lattice state and moving the surface by Coons interpolation each time.
-void renderLoop(haptics::ServoLoop& loop, const core::TriangleMesh& mesh,
-                const std::atomic<bool>& running, std::uint64_t& updates) {
-  core::SurfaceModel surface(mesh);
-  std::uint64_t attached = 0;
-  while (running.load(std::memory_order_acquire)) {
-    loop.lattice().take();
-    const core::LatticeSnapshot& snapshot = loop.lattice().front();
-    if (snapshot.graspId != attached) {
-      if (attached != 0) surface.detach();
-      attached = 0;
-      const std::shared_ptr<const haptics::GraspModel> model = loop.latestModel();
-      if (snapshot.graspId != 0 && model != nullptr && model->id == snapshot.graspId) {
-        surface.attach(model->lattice, model->marked, core::Interpolant::Coons);
-        attached = snapshot.graspId;
-      }
-    }
-    if (attached != 0 && snapshot.nodes > 0) {
-      surface.update(snapshot, nullptr);
-      ++updates;
-    }
-  }
 }
 
 struct Recording {
@@ -142,9 +88,9 @@ int runServoCheck(const ServoCheckOptions& o) {
   const ResolvedOrgan organ = resolveOrgan(o.organ, o.source, 0.0);
   const core::TriangleMesh& mesh = organ.mesh.mesh;
   const haptics::Trajectory trajectory =
-      o.script.empty()
-          ? haptics::parseKeyframeScript(cycleScript(mesh, o.seconds, o.tool), "servo-check cycle")
-          : haptics::loadKeyframeScript(o.script);
+      o.script.empty() ? haptics::parseKeyframeScript(bench::cycleScript(mesh, o.seconds, o.tool),
+                                                      "servo-check cycle")
+                       : haptics::loadKeyframeScript(o.script);
   const haptics::DeviceInfo info =
       o.device == "touch" ? haptics::touchDevice() : haptics::phantomPremium15_6Dof();
   haptics::ScriptedDevice device(trajectory, info);
@@ -164,7 +110,8 @@ int runServoCheck(const ServoCheckOptions& o) {
   std::thread recorder([&] { recordLoop(loop, running, rec); });
   std::uint64_t updates = 0;
   std::thread renderer;
-  if (o.render) renderer = std::thread([&] { renderLoop(loop, mesh, running, updates); });
+  if (o.render)
+    renderer = std::thread([&] { bench::busyRenderLoop(loop, mesh, running, updates); });
 
   const auto t0 = std::chrono::steady_clock::now();
   loop.start();

@@ -7,10 +7,13 @@ find_package(VTK REQUIRED COMPONENTS CommonCore CommonDataModel CommonTransforms
 add_library(palpa_ui
   src/lattice_scene.cpp
   src/organ_view.cpp
+  src/plot_image.cpp
   src/review_window.cpp
   src/stereo_mode.cpp
   src/trainer_window.cpp
   src/view_video.cpp
+  src/window_png.cpp
+  src/x_display.cpp
   # review: timeline, chart, video
   src/review_timeline.cpp
   src/force_chart.cpp
@@ -18,6 +21,9 @@ add_library(palpa_ui
   # end review
 )
 target_include_directories(palpa_ui PUBLIC include PRIVATE src)
-find_package(X11 REQUIRED)  # to say clearly when there is no display, before VTK aborts
-target_link_libraries(palpa_ui PUBLIC palpa_core PRIVATE ${VTK_LIBRARIES} X11::X11)
+# X11 and GLX: to say clearly when there is no display (VTK would abort), and to ask it for a
+# quad-buffer stereo visual.
+find_package(X11 REQUIRED)
+find_package(OpenGL REQUIRED COMPONENTS GLX)
+target_link_libraries(palpa_ui PUBLIC palpa_core PRIVATE ${VTK_LIBRARIES} X11::X11 OpenGL::GLX)
 vtk_module_autoinit(TARGETS palpa_ui MODULES ${VTK_LIBRARIES})

@@ -6,6 +6,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <string>
 #include <vector>
 
@@ -170,9 +171,10 @@ TEST_F(ViewCommands, ScoreWritesKeyFramesOfRestPullAndTwist) {
 }
 
 TEST_F(ViewCommands, MouseSessionRecordsItsDeviceAndReplaysThroughIt) {
-  const Result r = run("train --device mouse --offscreen --seconds 0.3 --size 64x64 --scenario "
-                       "sphere_retract --trainee m --db " +
-                       path("m.db"));
+  const Result r =
+      run("train --device mouse --offscreen --seconds 0.3 --size 64x64 --scenario "
+          "sphere_retract --trainee m --db " +
+          path("m.db"));
   ASSERT_EQ(r.exitCode, 0) << r.output;
   // The replay takes the recorded figures: a workspace 60 mm beyond the sphere (radius 45).
   const Result replay = run("score --replay 1 --trainee r --quiet --db " + path("m.db") +
@@ -192,9 +194,10 @@ TEST_F(ViewCommands, MouseSessionRecordsItsDeviceAndReplaysThroughIt) {
 }
 
 TEST_F(ViewCommands, KeyFramesWithoutTheLatticeAndABadSnapshotPathLosesNothing) {
-  const Result r = run("score --scenario liver_pull_twist --trainee k --quiet --size 320x256 "
-                       "--no-lattice --db " +
-                       path("k.db") + " --images " + path("frames"));
+  const Result r =
+      run("score --scenario liver_pull_twist --trainee k --quiet --size 320x256 "
+          "--no-lattice --db " +
+          path("k.db") + " --images " + path("frames"));
   ASSERT_EQ(r.exitCode, 0) << r.output;
   const Png twisted = readPng(path("frames/twisted.png"));
   int cyan = 0;
@@ -206,9 +209,10 @@ TEST_F(ViewCommands, KeyFramesWithoutTheLatticeAndABadSnapshotPathLosesNothing) 
   }
   EXPECT_LT(cyan, 5);
   // A snapshot that cannot be written fails before a session is begun.
-  const Result bad = run("train --device script --scenario sphere_retract --trainee t --size "
-                         "64x64 --snapshot /nonexistent/w.png --db " +
-                         path("t.db"));
+  const Result bad =
+      run("train --device script --scenario sphere_retract --trainee t --size "
+          "64x64 --snapshot /nonexistent/w.png --db " +
+          path("t.db"));
   EXPECT_EQ(bad.exitCode, 2);
   EXPECT_NE(bad.output.find("/nonexistent/w.png"), std::string::npos) << bad.output;
   EXPECT_FALSE(std::filesystem::exists(path("t.db")));
@@ -217,6 +221,36 @@ TEST_F(ViewCommands, KeyFramesWithoutTheLatticeAndABadSnapshotPathLosesNothing) 
                             path("f.db") + " --images /proc/frames");
   EXPECT_EQ(folder.exitCode, 2);
   EXPECT_NE(folder.output.find("/proc/frames"), std::string::npos) << folder.output;
+}
+
+TEST_F(ViewCommands, BenchQuickWritesEverySectionAndTheReport) {
+  const Result r = run("bench --quick --json " + path("b.json") + " --report " + path("report"));
+  ASSERT_EQ(r.exitCode, 0) << r.output;
+  const nlohmann::json j = readJson(path("b.json"));
+  for (const char* section :
+       {"paper_tables", "conventional_vs_method", "speed_vs_error", "mesh_size_independence",
+        "stability", "servo_period", "local_vs_whole"}) {
+    EXPECT_TRUE(j.contains(section)) << section;
+  }
+  EXPECT_TRUE(j["quick"].get<bool>());
+  EXPECT_EQ(j["paper_tables"]["rows"].size(), 3u);  // 2^3, 4^3, 8^3
+  EXPECT_FALSE(j["speed_vs_error"]["points"].empty());
+  EXPECT_EQ(j["speed_vs_error"]["analytic"].size(), 2u);
+  EXPECT_EQ(j["stability"]["total"].get<int>(), 10);
+  EXPECT_EQ(j["servo_period"]["samples_lost"].get<long long>(), 0);
+  EXPECT_GT(j["servo_period"]["period"]["p50_us"].get<double>(), 0.0);
+  // The report names every section and shows its plots.
+  std::ifstream in(path("report/report.md"));
+  const std::string md((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  for (const char* heading : {"## 1.", "## 2.", "## 3.", "## 4.", "## 5.", "## 6.", "## 7."}) {
+    EXPECT_NE(md.find(heading), std::string::npos) << heading;
+  }
+  for (const char* plot : {"paper_tables.png", "pareto.png"}) {
+    EXPECT_NE(md.find(plot), std::string::npos);
+    const Png png = readPng(path(std::string("report/") + plot));
+    EXPECT_EQ(png.width, 900) << plot;
+    EXPECT_EQ(png.height, 560) << plot;
+  }
 }
 
 TEST_F(ViewCommands, BadInputGetsAClearErrorAndExitCode) {

@@ -1,6 +1,5 @@
 #include "palpa/ui/organ_view.h"
 
-#include <X11/Xlib.h>
 #include <vtkActor.h>
 #include <vtkArrowSource.h>
 #include <vtkCamera.h>
@@ -10,7 +9,6 @@
 #include <vtkGlyph3D.h>
 #include <vtkMatrix4x4.h>
 #include <vtkNew.h>
-#include <vtkPNGWriter.h>
 #include <vtkPointData.h>
 #include <vtkPoints.h>
 #include <vtkPolyData.h>
@@ -21,16 +19,14 @@
 #include <vtkSphereSource.h>
 #include <vtkTextActor.h>
 #include <vtkTextProperty.h>
-#include <vtkWindowToImageFilter.h>
 
-#include <cerrno>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
-#include <cstring>
 #include <stdexcept>
 
-#include "palpa/core/load_error.h"
+#include "window_png.h"
+#include "x_display.h"
 
 namespace palpa::ui {
 namespace {
@@ -61,17 +57,6 @@ void setMatrix(vtkMatrix4x4* m, const Eigen::Matrix3d& r, const Eigen::Vector3d&
 }
 
 }  // namespace
-
-void requireDisplay() {
-  Display* display = XOpenDisplay(nullptr);
-  if (display == nullptr) {
-    const char* name = std::getenv("DISPLAY");
-    throw std::runtime_error(std::string("no X display to render through (DISPLAY=") +
-                             (name != nullptr ? name : "") +
-                             "); on a headless machine run under xvfb-run, as scripts/run does");
-  }
-  XCloseDisplay(display);
-}
 
 LatticeOverlay makeLatticeOverlay(const core::Lattice& lattice) {
   LatticeOverlay overlay;
@@ -266,14 +251,11 @@ OrganView::OrganView(const ViewOptions& options)
         m_notice =
             "quad-buffer stereo needs a window on a stereo display: offscreen images "
             "use anaglyph";
-      } else {
+      } else if (displayOffersStereo()) {
         v.window->StereoCapableWindowOn();
-        v.window->SetStereoTypeToCrystalEyes();
-        v.window->Start();  // creates the window, asking for a stereo visual
-        if (v.window->GetStereoCapableWindow() == 0) {
-          // Closed again, so that the interactor opens the plain window it then needs.
-          v.window->Finalize();
-          m_stereo = StereoMode::Anaglyph;
+      } else {
+        m_stereo = StereoMode::Anaglyph;
+        {
           m_notice =
               "the display offers no quad-buffer stereo visual: falling back to anaglyph "
               "(red left, cyan right)";
@@ -434,19 +416,7 @@ void OrganView::render() {
 }
 
 void OrganView::saveImage(const std::string& pngPath) {
-  std::FILE* probe = std::fopen(pngPath.c_str(), "wb");
-  if (probe == nullptr) throw LoadError(pngPath, 0, std::strerror(errno));
-  std::fclose(probe);
-  render();
-  vtkNew<vtkWindowToImageFilter> grab;
-  grab->SetInput(m_impl->window);
-  grab->ReadFrontBufferOff();
-  grab->Update();
-  vtkNew<vtkPNGWriter> writer;
-  writer->SetFileName(pngPath.c_str());
-  writer->SetInputConnection(grab->GetOutputPort());
-  writer->Write();
-  if (writer->GetErrorCode() != 0) throw LoadError(pngPath, 0, "could not write the PNG image");
+  writeWindowPng(m_impl->window, pngPath);
 }
 
 vtkRenderWindow* OrganView::window() noexcept {

@@ -1,0 +1,30 @@
+#pragma once
+
+#include <nlohmann/json.hpp>
+
+namespace palpa::app::bench {
+
+// What `palpa bench` measures. quick: small sizes and few repetitions, for CI (seconds, not
+// minutes). Each section returns its figures as JSON in the units its keys name.
+struct BenchOptions {
+  bool quick = false;
+};
+
+// 1. The paper's Tables 1 and 2 remeasured: spring cycle, surface interpolation, method total
+//    and lattice build for 2^3 .. 16^3 cells (and 32^3 unless quick), beside the paper's.
+nlohmann::json paperTables(const BenchOptions& options);
+// 2. The conventional model (an N^3 lattice carrying the surface) against 4^3 cells + Coons.
+nlohmann::json conventionalVsMethod(const BenchOptions& options);
+// 3. Speed against error over cell sizes and interpolants, against a fine reference and the
+//    analytic plate compression and flat punch.
+nlohmann::json speedVsError(const BenchOptions& options);
+// 4. The paper's Fig. 12: force and shape with 25 mm and 8.3 mm cells on the sphere.
+nlohmann::json meshSizeIndependence(const BenchOptions& options);
+// 5. Stability on hard cases: pass or fail, max energy, max force, NaN count.
+nlohmann::json stability(const BenchOptions& options);
+// 6. The haptic loop's period percentiles with rendering and recording running.
+nlohmann::json servoPeriod(const BenchOptions& options);
+// 7. The local lattice and region-only interpolation against the whole organ.
+nlohmann::json localVsWhole(const BenchOptions& options);
+
+}  // namespace palpa::app::bench
