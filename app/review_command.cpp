@@ -84,7 +84,7 @@ int runReview(const ReviewOptions& o) {
     const std::vector<std::uint64_t> ticks{tick};
     const std::vector<haptics::CapturedFrame> frames =
         haptics::captureReplay(bvh, tools, servo, scene.samples, device, ticks);
-    OffscreenView out(options, mesh, !o.view.noLattice);
+    OffscreenView out(options, mesh, o.view.lattice);
     showFrame(out.view, out.scene, frames.front(), frames.front().sample, hud);
     out.view.saveImage(o.snapshot);
     std::printf("%s at %.3f s (sample %llu, %s): %s\n", label.c_str(), scene.samples[tick].time_s,
@@ -105,7 +105,7 @@ int runReview(const ReviewOptions& o) {
     }
     const std::vector<haptics::CapturedFrame> frames =
         haptics::captureReplay(bvh, tools, servo, scene.samples, device, ticks);
-    OffscreenView out(options, mesh, !o.view.noLattice);
+    OffscreenView out(options, mesh, o.view.lattice);
     ui::ViewVideo video(out.view, o.video, o.fps);
     // One frame per step of session time, repeated where the samples have a gap.
     auto frame = frames.begin();
@@ -133,7 +133,7 @@ int runReview(const ReviewOptions& o) {
   options.title =
       "Palpa review: " + label + " (" + scene.info.trainee + ", " + scene.info.scenario + ")";
   ui::OrganView view(options);
-  view.showLattice(!o.view.noLattice);
+  view.showLattice(o.view.lattice);
   ui::LatticeScene lattice(view, mesh);
   view.fitCamera();
   ui::ForceChart chart;

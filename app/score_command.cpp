@@ -200,7 +200,7 @@ int runScore(const ScoreOptions& o) {
     source.samples = &samples;
     source.scenario = scenario.name;
     ui::ViewOptions view = viewOptions(o.view);
-    keyFrames = writeKeyFrames(source, o.images, view, !o.view.noLattice);
+    keyFrames = writeKeyFrames(source, o.images, view, o.view.lattice);
     if (!o.quiet) {
       std::printf("key frames:\n");
       for (const std::string& path : keyFrames) std::printf("  %s\n", path.c_str());

@@ -34,6 +34,7 @@ struct SimulateOptions {
   std::string trajectory;
   std::string script;
   core::GraspSettings grasp;
+  core::GraspModel model = core::GraspModel::Tissue;
   std::optional<double> supportBelow_mm;
   std::string integrator = "implicit";
   std::string jsonPath;
@@ -98,8 +99,11 @@ json latticeDump(const core::Grasp& grasp) {
 core::GraspSettings graspSettings(const SimulateOptions& o, const organs::OrganEntry& entry,
                                   const CLI::App& cmd) {
   core::GraspSettings g = o.grasp;
-  organs::applyMaterial(entry, g);
+  organs::applyMaterial(entry, g, o.model);
   auto given = [&](const char* flag) { return cmd.get_option(flag)->count() > 0; };
+  if (given("--grip")) g.grip = o.grasp.grip;
+  if (given("--boundary")) g.boundary = o.grasp.boundary;
+  if (given("--springs")) g.springLaw = o.grasp.springLaw;
   if (given("--E")) g.youngsModulus_kPa = o.grasp.youngsModulus_kPa;
   if (given("--density")) g.density_kgpmm3 = o.grasp.density_kgpmm3;
   if (given("--damping")) g.solver.damping_per_s = o.grasp.solver.damping_per_s;
@@ -157,6 +161,8 @@ int runSimulate(SimulateOptions o, const CLI::App& cmd) {
   json lastDump = nullptr;
   std::vector<double> stepMicros;
   stepMicros.reserve(static_cast<size_t>(steps) + 1);
+  std::vector<double> cgIterations;  // per step, beside its time
+  cgIterations.reserve(static_cast<size_t>(steps) + 1);
   bool held = false;
   int nonFinite = 0;
   if (!o.quiet) {
@@ -242,6 +248,7 @@ int runSimulate(SimulateOptions o, const CLI::App& cmd) {
     const core::Wrench w = grasp->step(input.pose);
     const auto t1 = std::chrono::steady_clock::now();
     stepMicros.push_back(std::chrono::duration<double, std::micro>(t1 - t0).count());
+    cgIterations.push_back(grasp->lastStep().iterations);
     if (grasp->lastStepStatus() == core::StepStatus::NonFinite) ++nonFinite;
     const bool relaxed = !holding && grasp->state() == core::GraspState::Idle;
     if (relaxed || (o.surfaceEvery_ms > 0 && k % o.surfaceEvery_ms == 0)) updateSurface();
@@ -269,11 +276,16 @@ int runSimulate(SimulateOptions o, const CLI::App& cmd) {
         {"p99", percentile(stepMicros, 0.99)},
         {"max",
          stepMicros.empty() ? 0.0 : *std::max_element(stepMicros.begin(), stepMicros.end())}}},
+      {"cg_iterations",
+       {{"p50", percentile(cgIterations, 0.5)}, {"p99", percentile(cgIterations, 0.99)}}},
       {"steps", stepMicros.size()}};
   if (!o.quiet) {
-    std::printf("step time: p50 %.1f us, p99 %.1f us, max %.1f us over %zu steps\n",
-                timing["step_us"]["p50"].get<double>(), timing["step_us"]["p99"].get<double>(),
-                timing["step_us"]["max"].get<double>(), stepMicros.size());
+    std::printf(
+        "step time: p50 %.1f us, p99 %.1f us, max %.1f us over %zu steps (CG iterations p50 "
+        "%.0f, p99 %.0f)\n",
+        timing["step_us"]["p50"].get<double>(), timing["step_us"]["p99"].get<double>(),
+        timing["step_us"]["max"].get<double>(), stepMicros.size(),
+        timing["cg_iterations"]["p50"].get<double>(), timing["cg_iterations"]["p99"].get<double>());
   }
   if (nonFinite > 0) std::fprintf(stderr, "warning: %d steps gave non-finite state\n", nonFinite);
   if (!o.jsonPath.empty()) {
@@ -373,12 +385,20 @@ Action addSimulateCommand(CLI::App& app) {
                                                    {"plastic", core::ReleaseMode::Plastic}},
           CLI::ignore_case))
       ->default_str("elastic");
+  cmd->add_option("--model", o->model,
+                  "tissue: the corrected model (jaws, graded lattice to the support, log springs, "
+                  "tissue's nu); paper: the paper's method as published")
+      ->transform(CLI::CheckedTransformer(
+          std::map<std::string, core::GraspModel>{{"tissue", core::GraspModel::Tissue},
+                                                  {"paper", core::GraspModel::Paper}},
+          CLI::ignore_case))
+      ->default_str("tissue");
   cmd->add_option("--grip", o->grasp.grip, "how the tool holds the tissue")
       ->transform(CLI::CheckedTransformer(
           std::map<std::string, core::GripMode>{{"jaw", core::GripMode::Jaw},
                                                 {"paper", core::GripMode::Coupling}},
           CLI::ignore_case))
-      ->default_str(o->grasp.grip == core::GripMode::Jaw ? "jaw" : "paper");
+      ->default_str("from --model");
   cmd->add_option("--jaw-radius", o->grasp.jawRadius_mm,
                   "the jaws' footprint: the surface within this of the grasp point [mm]")
       ->capture_default_str()
@@ -388,14 +408,15 @@ Action addSimulateCommand(CLI::App& app) {
           std::map<std::string, core::RegionBoundary>{{"graded", core::RegionBoundary::Graded},
                                                       {"fixed", core::RegionBoundary::Fixed}},
           CLI::ignore_case))
-      ->default_str(o->grasp.boundary == core::RegionBoundary::Graded ? "graded" : "fixed");
+      ->default_str("from --model");
   cmd->add_option("--springs", o->grasp.springLaw, "the springs' force law")
       ->transform(CLI::CheckedTransformer(
           std::map<std::string, core::SpringLaw>{{"hooke", core::SpringLaw::Hooke},
                                                  {"log", core::SpringLaw::Logarithmic}},
           CLI::ignore_case))
-      ->default_str("hooke");
-  cmd->add_option("--nu", o->grasp.poissonRatio, "Poisson's ratio (0.2 to 0.495)")
+      ->default_str("from --model");
+  cmd->add_option("--nu", o->grasp.poissonRatio,
+                  "Poisson's ratio (0.2 to 0.495; default the catalog's, or 0.45)")
       ->check(CLI::Range(core::kMinPoissonRatio, core::kMaxPoissonRatio));
   cmd->add_option("--support-below", o->supportBelow_mm,
                   "glue the organ's surface whose z is at most this [mm]")

@@ -163,7 +163,7 @@ int runTrain(const TrainOptions& o) {
   haptics::ServoLoop loop(*device, bvh, tools, servo);
 
   ui::OrganView view(options);
-  view.showLattice(!o.view.noLattice);
+  view.showLattice(o.view.lattice);
   ui::LatticeScene scene(view, mesh);
   view.fitCamera();
   if (!view.stereoNotice().empty()) std::printf("palpa train: %s\n", view.stereoNotice().c_str());

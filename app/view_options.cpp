@@ -14,7 +14,9 @@ void addViewOptions(CLI::App* cmd, ViewFlags& flags) {
                   "off, crystaleyes (quad-buffer, falls back to anaglyph), anaglyph, interlaced "
                   "or side-by-side")
       ->default_str("off");
-  cmd->add_flag("--no-lattice", flags.noLattice, "start with the lattice overlay hidden");
+  cmd->add_flag(
+      "--lattice,!--no-lattice", flags.lattice,
+      "draw the lattice's cells over the organ (l toggles it in a window); off by default");
 }
 
 ui::ViewOptions viewOptions(const ViewFlags& flags) {

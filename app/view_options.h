@@ -7,11 +7,11 @@
 
 namespace palpa::app {
 
-// --size WxH, --stereo MODE and --no-lattice: how the views draw.
+// --size WxH, --stereo MODE and --lattice: how the views draw.
 struct ViewFlags {
   std::string size = "1280x1024";
   std::string stereo = "off";
-  bool noLattice = false;
+  bool lattice = false;  // the overlay of the lattice's cells, for instructors and developers
 };
 void addViewOptions(CLI::App* cmd, ViewFlags& flags);
 // Throws std::invalid_argument naming the bad flag and what it takes.

@@ -35,6 +35,7 @@ palpa_test(palpa_core_tests
   core/surface_model_test.cpp
   core/surface_follower_test.cpp
   core/graded_lattice_test.cpp
+  core/spring_kernel_test.cpp
 )
 
 set(PALPA_TEST_LIBS palpa_haptics)

@@ -89,7 +89,7 @@ json largeStrain(const json& reference, const std::string& referenceDir,
   const organs::LoadedMesh mesh = organs::loadEntryMesh(*entry);
   const core::MeshBvh bvh(mesh.mesh);
   core::GraspSettings base;
-  organs::applyMaterial(*entry, base);
+  organs::applyMaterial(*entry, base, core::GraspModel::Paper);
   core::GraspSettings s = correctedSettings(base, reference.at("jaw_radius_mm"), reference.at("nu"),
                                             reference.at("support").at("z_mm"));
   s.youngsModulus_kPa = reference.at("E_kPa");
@@ -201,7 +201,7 @@ json femAccuracy(const BenchOptions& options) {
     const organs::LoadedMesh mesh = organs::loadEntryMesh(*entry);
     const core::MeshBvh bvh(mesh.mesh);
     core::GraspSettings base;
-    organs::applyMaterial(*entry, base);
+    organs::applyMaterial(*entry, base, core::GraspModel::Paper);
     base.youngsModulus_kPa = c.at("E_kPa");
     core::Pose tip;
     const json& p0 = c.at("grasp_point_mm");

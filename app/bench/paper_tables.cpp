@@ -377,7 +377,7 @@ OrganScene organScene() {
     const organs::OrganCatalog catalog = organs::OrganCatalog::standard();
     if (const organs::OrganEntry* entry = catalog.find("liver")) {
       scene.mesh = organs::loadEntryMesh(*entry).mesh;
-      organs::applyMaterial(*entry, scene.settings);
+      organs::applyMaterial(*entry, scene.settings, core::GraspModel::Paper);
       scene.name = entry->name;
       return scene;
     }

@@ -33,6 +33,14 @@ LatticeParams latticeParams(const GraspSettings& s) {
   return params;
 }
 
+void applyModel(GraspModel model, double poissonRatio, GraspSettings& s) {
+  const bool tissue = model == GraspModel::Tissue;
+  s.grip = tissue ? GripMode::Jaw : GripMode::Coupling;
+  s.boundary = tissue ? RegionBoundary::Graded : RegionBoundary::Fixed;
+  s.springLaw = tissue ? SpringLaw::Logarithmic : SpringLaw::Hooke;
+  s.poissonRatio = tissue ? poissonRatio : 5.0 / 19.0;
+}
+
 double regionCellSize(const GraspSettings& s) {
   double size = s.cellSize_mm;
   if (s.grip == GripMode::Jaw && s.boundary == RegionBoundary::Graded) {
@@ -113,7 +121,7 @@ GraspStart Grasp::begin(const Pose& tip) {
   }
   m_solver->setBonds(&m_gripBond, &m_supportBond);
   m_state = GraspState::Holding;
-  m_lastStatus = StepStatus::Ok;
+  m_lastReport = {};
   start.status = GraspStatus::Started;
   start.build_ms =
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
@@ -139,29 +147,29 @@ Pose Grasp::fingerPose(const Pose& tip) const noexcept {
 Wrench Grasp::step(const Pose& tip) noexcept {
   if (m_state == GraspState::Idle) return {};
   if (m_state == GraspState::Relaxing) {
-    m_lastStatus = m_solver->step().status;
+    m_lastReport = m_solver->step();
     const bool still = m_solver->velocities().cwiseAbs().maxCoeff() < kRestSpeed_mmps;
     m_relaxedTicks = still ? m_relaxedTicks + 1 : 0;
-    if (m_relaxedTicks >= kRestTicks || m_lastStatus == StepStatus::NonFinite) {
+    if (m_relaxedTicks >= kRestTicks || m_lastReport.status == StepStatus::NonFinite) {
       m_state = GraspState::Idle;
     }
     return {};
   }
   if (!tip.position.allFinite() || !tip.orientation.coeffs().allFinite()) {
     // A bad device reading: keep the lattice as it is and push nothing.
-    m_lastStatus = StepStatus::BadInput;
+    m_lastReport = {StepStatus::BadInput, 0};
     return {};
   }
   const Pose finger = placeFinger(tip);
-  m_lastStatus = m_solver->step().status;
-  if (m_lastStatus == StepStatus::NonFinite) return {};
+  m_lastReport = m_solver->step();
+  if (m_lastReport.status == StepStatus::NonFinite) return {};
   return wrenchAt(finger);
 }
 
 Wrench Grasp::settle(const Pose& tip) noexcept {
   if (m_state != GraspState::Holding) return {};
   const Pose finger = placeFinger(tip);
-  m_lastStatus = m_solver->solveStatic(100, 1e-9).status;
+  m_lastReport = m_solver->solveStatic(100, 1e-9);
   return wrenchAt(finger);
 }
 

@@ -59,11 +59,22 @@ SurfaceAttach SurfaceModel::attach(const Lattice& lattice, std::span<const int> 
     const std::vector<Eigen::Vector3i> before = tris;
     const SubdivisionReport split =
         subdivideRegion(points, tris, refine, 0.5 * lattice.grid.cellSize, box);
+    // A split triangle's children stay marked inside the refined box, and beyond it where a
+    // cell still holds them (a graded lattice's coarser levels): a child left unmarked there
+    // kept its new vertex at rest while its neighbours moved, a ring of 288 creases over 60
+    // degrees around a 10 mm pull of the sphere (none now).
+    const bool graded = lattice.levels.size() > 1;
+    auto carried = [&](size_t t) {
+      if (refine[t] || !graded) return refine[t] != 0;
+      const Eigen::Vector3d centroid =
+          (points[tris[t][0]] + points[tris[t][1]] + points[tris[t][2]]) / 3.0;
+      Eigen::Vector3d rst;
+      return lattice.locate(centroid, rst) >= 0;
+    };
     for (size_t t = 0; t < before.size(); ++t) {
-      if (tris[t] != before[t]) marked[t] = refine[t];
+      if (tris[t] != before[t]) marked[t] = carried(t);
     }
-    marked.insert(marked.end(), refine.begin() + static_cast<std::ptrdiff_t>(before.size()),
-                  refine.end());
+    for (size_t t = before.size(); t < tris.size(); ++t) marked.push_back(carried(t));
     report.splitEdges = split.splitEdges;
     report.subdividedTriangles = split.addedTriangles;
   }
@@ -132,6 +143,12 @@ SurfaceAttach SurfaceModel::attach(const Lattice& lattice, std::span<const int> 
   m_faceNormals.setZero(3, m_mesh.triangleCount());
   m_cellNodes = lattice.cellNodes;
   m_cellLevel = lattice.cellLevel;
+  m_chordNode.assign(lattice.nodeCount(), 0);
+  for (size_t c = 0; c < m_cellLevel.size(); ++c) {
+    if (m_cellLevel[c] == 0) continue;
+    for (const int node : m_cellNodes[c]) m_chordNode[node] = 1;
+  }
+  for (const HangingNode& h : lattice.hanging) m_chordNode[h.node] = 1;
   m_tangents = NodeTangents(lattice);
   m_nodes = lattice.restPositions;
   report.movedVertices = static_cast<int>(m_moved.size());
@@ -152,6 +169,16 @@ void SurfaceModel::gather(int cell, CellCorners& out) const noexcept {
   }
   for (int c = 0; c < 8; ++c) {
     const int node = m_cellNodes[cell][c];
+    if (!m_chordNode.empty() && m_chordNode[node]) {
+      // Where level 0 meets a coarser level the neighbours' spacing changes, and the coarser
+      // cells are trilinear: the cell's own edges make its faces there bilinear, as theirs
+      // are, so the surface has no crease at the interface. Each in-face edge is shared, so
+      // the cells either side agree.
+      out.r[c] = out.p[c | 1] - out.p[c & ~1];
+      out.s[c] = out.p[c | 2] - out.p[c & ~2];
+      out.t[c] = out.p[c | 4] - out.p[c & ~4];
+      continue;
+    }
     out.r[c] = m_tangents.along(0).col(node);
     out.s[c] = m_tangents.along(1).col(node);
     out.t[c] = m_tangents.along(2).col(node);

@@ -285,7 +285,7 @@ LoadedMesh loadEntryMesh(const OrganEntry& entry, double builtInResolution,
   return loadOrganMesh(path.string(), scaling);
 }
 
-void applyMaterial(const OrganEntry& entry, core::GraspSettings& settings) {
+void applyMaterial(const OrganEntry& entry, core::GraspSettings& settings, core::GraspModel model) {
   settings.youngsModulus_kPa = entry.youngsModulus_kPa;
   settings.density_kgpmm3 = entry.density_kgpm3 * 1e-9;  // 1 m^3 = 1e9 mm^3
   settings.solver.damping_per_s = entry.damping_per_s;
@@ -293,7 +293,7 @@ void applyMaterial(const OrganEntry& entry, core::GraspSettings& settings) {
   settings.alpha = entry.alpha;
   settings.cellSize_mm = entry.cellSize_mm;
   settings.cells = entry.regionCells;
-  if (entry.poissonRatio) settings.poissonRatio = *entry.poissonRatio;
+  core::applyModel(model, entry.poissonRatio.value_or(core::kTissuePoissonRatio), settings);
   if (entry.supportBelow_mm) settings.support = {true, *entry.supportBelow_mm};
 }
 

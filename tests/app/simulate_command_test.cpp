@@ -49,16 +49,17 @@ TEST_F(SimulateCommand, WritesLatticeSamplesAndTiming) {
     EXPECT_GT(out["timing"]["step_us"][key].get<double>(), 0.0);
 }
 
-TEST_F(SimulateCommand, JawGripOnAGradedLatticeIsSelectableAndSofterThanThePapers) {
-  // The same 5 mm pull of the cube: the paper's r0 coupling on a 4^3 region with fixed faces,
-  // and a 10 mm jaw on a graded lattice held by the catalog's support (its bottom face).
+TEST_F(SimulateCommand, TheTissueModelIsTheDefaultAndSofterThanThePapers) {
+  // The same 5 mm pull of the cube: --model paper (the r0 coupling on a 4^3 region with fixed
+  // faces), and the default, a 10 mm jaw on a graded lattice held by the catalog's support
+  // (its bottom face), with tissue's nu.
   const std::string traj = write("pull.csv", kPull);
-  ASSERT_EQ(
-      run("simulate --organ cube --trajectory " + traj + " --json " + path("paper.json")).exitCode,
-      0);
-  const Result r =
-      run("simulate --organ cube --trajectory " + traj +
-          " --grip jaw --jaw-radius 10 --boundary graded --nu 0.45 --json " + path("jaw.json"));
+  ASSERT_EQ(run("simulate --organ cube --model paper --trajectory " + traj + " --json " +
+                path("paper.json"))
+                .exitCode,
+            0);
+  const Result r = run("simulate --organ cube --trajectory " + traj + " --jaw-radius 10 --json " +
+                       path("jaw.json"));
   ASSERT_EQ(r.exitCode, 0) << r.output;
   const json paper = readJson(path("paper.json"));
   const json jaw = readJson(path("jaw.json"));
@@ -78,8 +79,9 @@ TEST_F(SimulateCommand, JawGripOnAGradedLatticeIsSelectableAndSofterThanThePaper
 
 TEST_F(SimulateCommand, ModelFlagsAreChecked) {
   const std::string traj = write("pull.csv", kPull);
-  for (const std::string bad : {"--nu 0.5", "--nu 0.1", "--grip claw", "--boundary open",
-                                "--jaw-radius 0", "--support-below nan"}) {
+  for (const std::string bad :
+       {"--nu 0.5", "--nu 0.1", "--grip claw", "--boundary open", "--model fem", "--springs cubic",
+        "--jaw-radius 0", "--support-below nan"}) {
     const Result r = run("simulate --organ cube --trajectory " + traj + " " + bad);
     EXPECT_NE(r.exitCode, 0) << bad;
     EXPECT_FALSE(r.output.empty()) << bad;
@@ -91,7 +93,8 @@ TEST_F(SimulateCommand, ModelFlagsAreChecked) {
 // that the simulation reached after holding for 2.5 s.
 TEST_F(SimulateCommand, DumpedLatticeIsEnoughToRecomputeTheStaticForce) {
   const std::string traj = write("pull.csv", kPull);
-  const Result r = run("simulate --organ cube --trajectory " + traj + " --json " +
+  // The paper's model: its dump (springs, coupling, fixed nodes) is the whole model.
+  const Result r = run("simulate --organ cube --model paper --trajectory " + traj + " --json " +
                        path("out.json") + " --dump-lattice " + path("lattice.json"));
   ASSERT_EQ(r.exitCode, 0) << r.output;
   const json out = readJson(path("out.json"));

@@ -83,20 +83,22 @@ TEST_F(ViewCommands, TrainWindowRendersAScriptedGraspAndRecordsIt) {
   EXPECT_EQ(review.exitCode, 0) << review.output;
 }
 
-TEST_F(ViewCommands, SnapshotsAtRestAndMidPullDifferOnlyWhereThePullIs) {
+TEST_F(ViewCommands, SnapshotsAtRestAndMidPullDifferMostWhereThePullIs) {
   const std::string db = recordSphere();
   for (const char* at : {"0", "0.7"}) {
-    const Result r = run("review --session 1 --no-lattice --size 400x320 --db " + db +
-                         " --snapshot " + path(std::string("at") + at + ".png") + " --at " + at);
+    const Result r = run("review --session 1 --size 400x320 --db " + db + " --snapshot " +
+                         path(std::string("at") + at + ".png") + " --at " + at);
     ASSERT_EQ(r.exitCode, 0) << r.output;
   }
   const Png rest = readPng(path("at0.png"));
   const Png pulled = readPng(path("at0.7.png"));
   ASSERT_EQ(rest.rgb.size(), pulled.rgb.size());
   ASSERT_EQ(rest.width, 400);
-  // The sphere is grasped on top and pulled up; the tool comes down to it from above. Its
-  // lower half and its sides do not move, nor does the HUD's corner beyond the time.
-  int changed = 0, changedBelow = 0, changedAside = 0;
+  // The sphere is grasped on top and pulled up 11 mm; the tool comes down to it from above.
+  // The whole sphere follows (the tissue model's lattice holds all of it, glued below
+  // z = -40), so its shading shifts everywhere a little; strong changes are at the pull, and
+  // the glued base does not move.
+  int changed = 0, strongAbove = 0, strongBelow = 0, changedBase = 0;
   for (int y = 0; y < rest.height; ++y) {
     for (int x = 0; x < rest.width; ++x) {
       int d = 0;
@@ -104,13 +106,15 @@ TEST_F(ViewCommands, SnapshotsAtRestAndMidPullDifferOnlyWhereThePullIs) {
       if (d <= 8) continue;
       if (y > rest.height * 0.8 && x < rest.width * 0.6) continue;  // the HUD's text
       ++changed;
-      if (y < rest.height * 0.45) ++changedBelow;
-      if (x < rest.width * 0.2 || x > rest.width * 0.8) ++changedAside;
+      const bool below = y < rest.height * 0.45;
+      if (d > 48) ++(below ? strongBelow : strongAbove);
+      if (y < rest.height * 0.12) ++changedBase;
     }
   }
   EXPECT_GT(changed, 500);
-  EXPECT_EQ(changedBelow, 0);
-  EXPECT_EQ(changedAside, 0);
+  EXPECT_GT(strongAbove, 100);
+  EXPECT_LE(strongBelow, 0.05 * strongAbove);
+  EXPECT_EQ(changedBase, 0);
 }
 
 TEST_F(ViewCommands, TimelineSeeksTheSampleAtOrBeforeTheTime) {
@@ -143,7 +147,7 @@ TEST_F(ViewCommands, VideoIsOggTheoraWithAFramePerStep) {
 
 TEST_F(ViewCommands, ScoreWritesKeyFramesOfRestPullAndTwist) {
   const Result r =
-      run("score --scenario liver_pull_twist --trainee k --quiet --size 320x256 "
+      run("score --scenario liver_pull_twist --trainee k --quiet --size 320x256 --lattice "
           "--db " +
           path("k.db") + " --images " + path("frames") + " --json " + path("k.json"));
   ASSERT_EQ(r.exitCode, 0) << r.output;
@@ -158,7 +162,7 @@ TEST_F(ViewCommands, ScoreWritesKeyFramesOfRestPullAndTwist) {
   const Png twisted = readPng(path("frames/twisted.png"));
   EXPECT_EQ(rest.width, 320);
   EXPECT_NE(rest.rgb, twisted.rgb);
-  // The lattice overlay (cyan) is on in the twisted frame, not at rest.
+  // The lattice overlay (cyan, asked for) is on in the twisted frame, not at rest.
   auto cyan = [](const Png& p) {
     int n = 0;
     for (int i = 0; i < p.width * p.height; ++i) {

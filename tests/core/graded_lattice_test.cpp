@@ -1,8 +1,11 @@
 #include <gtest/gtest.h>
 
+#include <map>
+
 #include <random>
 
 #include "alloc_counter.h"
+#include "grasp_scenes.h"
 #include "lattice_fixtures.h"
 #include "palpa/core/calibration.h"
 #include "palpa/core/grasp.h"
@@ -322,6 +325,49 @@ TEST(JawGrip, TheSurfaceFollowsEveryLevelNotOnlyTheRegion) {
   }
   EXPECT_GT(equator, 0.05);
   EXPECT_LT(bottom, 0.05 * equator);
+}
+
+TEST(JawGrip, TheSurfaceHasNoCreaseWhereLevelZerosRefinementEnds) {
+  // Splitting level 0's triangles splits their neighbours too; those children lie on the
+  // coarser levels and must follow them. Left unmarked, their new vertices stayed at rest
+  // while the rest of the surface moved: a ring of folds around the pull. The built-in
+  // sphere and the tissue model's default 5 mm jaw, as palpa simulate --organ sphere has them.
+  const test::TissueSphereScene scene;
+  Grasp grasp(scene.bvh, scene.settings);
+  const GraspStart start = grasp.begin(scene.tip);
+  ASSERT_EQ(start.status, GraspStatus::Started);
+  SurfaceModel surface(scene.mesh);
+  const SurfaceAttach attached =
+      surface.attach(grasp.lattice(), start.build.marked, Interpolant::Coons);
+  ASSERT_GT(attached.subdividedTriangles, 0);
+  Pose up = scene.tip;
+  up.position.z() += 10.0;
+  grasp.settle(up);
+  LatticeSnapshot snapshot;
+  grasp.snapshot(snapshot);
+  surface.update(snapshot);
+  const TriangleMesh& mesh = surface.mesh();
+  auto normalOf = [&](int t) {
+    const Eigen::Vector3d a = surface.positions().col(mesh.triangles()(0, t));
+    const Eigen::Vector3d b = surface.positions().col(mesh.triangles()(1, t));
+    const Eigen::Vector3d c = surface.positions().col(mesh.triangles()(2, t));
+    return Eigen::Vector3d((b - a).cross(c - a).normalized());
+  };
+  // Every pair of triangles sharing an edge, by the edge's vertices.
+  std::map<std::pair<int, int>, std::vector<int>> edges;
+  for (int t = 0; t < mesh.triangleCount(); ++t) {
+    for (int k = 0; k < 3; ++k) {
+      const int a = mesh.triangles()(k, t), b = mesh.triangles()((k + 1) % 3, t);
+      edges[{std::min(a, b), std::max(a, b)}].push_back(t);
+    }
+  }
+  int creases = 0;
+  for (const auto& [edge, triangles] : edges) {
+    if (triangles.size() == 2 && normalOf(triangles[0]).dot(normalOf(triangles[1])) < 0.5) {
+      ++creases;  // a dihedral turn of more than 60 degrees
+    }
+  }
+  EXPECT_EQ(creases, 0);
 }
 
 TEST(JawGrip, StepAllocatesNothing) {

@@ -43,4 +43,18 @@ struct CubeTopScene {
   core::GraspStart start;
 };
 
+// The built-in sphere as `palpa simulate --organ sphere` grasps it: the tissue model (the
+// default 5 mm jaw, a graded lattice glued below z = -40, nu 0.45), grasped on top.
+struct TissueSphereScene {
+  TissueSphereScene() : mesh(core::makeSphere(45.0, 24)), bvh(mesh) {
+    core::applyModel(core::GraspModel::Tissue, core::kTissuePoissonRatio, settings);
+    settings.support = {true, -40.0};
+    tip.position = Eigen::Vector3d(0, 0, 45);
+  }
+  core::TriangleMesh mesh;
+  core::MeshBvh bvh;
+  core::GraspSettings settings;
+  core::Pose tip;
+};
+
 }  // namespace palpa::test

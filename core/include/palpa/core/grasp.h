@@ -73,6 +73,25 @@ struct GraspSettings {
   SolverSettings solver;
 };
 
+// The two models a grasp can run.
+enum class GraspModel {
+  // The paper's method as published: the finger's coupling springs (eq. 2), the region's
+  // faces fixed, Hooke springs, the lattice's own Poisson ratio 5/19. Kept to measure against.
+  Paper,
+  // The corrected model, checked against the FEM reference (palpa bench fem_accuracy): the
+  // jaws' footprint bonded through the cells, a graded lattice out to the organ's support,
+  // logarithmic springs and a volume term for tissue's Poisson ratio. The default.
+  Tissue,
+};
+
+// Tissue's Poisson ratio where the organ gives none: soft organs are nearly incompressible,
+// 0.45-0.49 (method/references.md).
+constexpr double kTissuePoissonRatio = 0.45;
+
+// Sets the grip, boundary, spring law and Poisson ratio of `model`; poissonRatio applies to
+// the tissue model only (the paper's lattice is locked at 5/19).
+void applyModel(GraspModel model, double poissonRatio, GraspSettings& settings);
+
 // The level-0 cell edge [mm] these settings build.
 double regionCellSize(const GraspSettings& settings);
 // The lattice these settings build: sizes, material (k and lambda'), boundary.
@@ -114,7 +133,9 @@ class Grasp {
   void release() noexcept;
 
   GraspState state() const noexcept { return m_state; }
-  StepStatus lastStepStatus() const noexcept { return m_lastStatus; }
+  StepStatus lastStepStatus() const noexcept { return m_lastReport.status; }
+  // The last step's status and CG iterations.
+  const StepReport& lastStep() const noexcept { return m_lastReport; }
   const Lattice& lattice() const noexcept { return m_lattice; }
   const LatticeSolver& solver() const noexcept { return *m_solver; }
   LatticeSolver& solver() noexcept { return *m_solver; }
@@ -137,7 +158,7 @@ class Grasp {
   const MeshBvh* m_bvh;
   GraspSettings m_settings;
   GraspState m_state = GraspState::Idle;
-  StepStatus m_lastStatus = StepStatus::Ok;
+  StepReport m_lastReport;
   Lattice m_lattice;
   std::unique_ptr<LatticeSolver> m_solver;
   FingerCoupling m_coupling;

@@ -129,17 +129,19 @@ class LatticeSolver {
   SolverSettings m_settings;
   // Springs, as structure of arrays.
   std::vector<int> m_springI, m_springJ;
-  std::vector<double> m_stiffness;   // [mN/mm]
-  std::vector<double> m_restLength;  // [mm]
-  Eigen::Matrix3Xd m_dir;            // 3 x #springs unit directions at the last force pass
-  std::vector<double> m_transverse;  // #springs max(0, f / l), the PSD-clamped geometric part
-  std::vector<double> m_axial;       // #springs df / dl at the last force pass [mN/mm]
+  std::vector<double> m_stiffness;    // [mN/mm]
+  std::vector<double> m_restLength;   // [mm]
+  std::vector<double> m_inverseRest;  // [1/mm]
+  Eigen::Matrix3Xd m_dir;             // 3 x #springs unit directions at the last force pass
+  std::vector<double> m_transverse;   // #springs max(0, f / l), the PSD-clamped geometric part
+  std::vector<double> m_axial;        // #springs df / dl at the last force pass [mN/mm]
   SpringLaw m_law = SpringLaw::Hooke;
   std::vector<int> m_ownerOffsets;  // #nodes + 1: springs [o[i], o[i+1]) have first node i
   std::vector<int> m_nodeSpringOffsets, m_nodeSprings;  // CSR: the springs at each node
   // Nodes.
   Eigen::VectorXd m_mass;                       // [kg]
   Eigen::Matrix3Xd m_x, m_v, m_target, m_free;  // positions, velocities, targets, 1 = free
+  Eigen::Matrix3Xd m_vPrevious;                 // velocities a step earlier (CG's guess)
   // Volume terms, per cell: corners, kappa = lambda' w / V0 [mN/mm^5], rest volume [mm^3]
   // and the volume gradient at the last force pass (3 x 8 per cell [mm^2]).
   std::vector<std::array<int, 8>> m_cellNodes;

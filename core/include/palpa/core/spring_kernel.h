@@ -17,9 +17,36 @@ enum class SpringLaw {
 };
 
 // Tension [mN] (positive when stretched).
+// ln(x) for the stretch ratios springs see: near 1 by the series
+//   ln x = 2 (y + y^3/3 + ... + y^11/11),  y = (x - 1) / (x + 1),
+// whose remainder is below 2 |y|^13 / 13 < 2e-13 for |y| <= 0.12 (x in [0.79, 1.27]); libm's
+// log elsewhere. It keeps the logarithmic springs' force pass as cheap as Hooke's.
+inline double stretchLog(double x) noexcept {
+  const double y = (x - 1.0) / (x + 1.0);
+  if (!(std::abs(y) <= 0.12)) return std::log(x);
+  const double y2 = y * y;
+  return 2.0 * y *
+         (1.0 +
+          y2 * (1.0 / 3 + y2 * (1.0 / 5 + y2 * (1.0 / 7 + y2 * (1.0 / 9 + y2 * (1.0 / 11))))));
+}
+
 inline double springTension(SpringLaw law, double k, double l0, double l) noexcept {
   if (law == SpringLaw::Hooke) return k * (l - l0);
-  return k * l0 * std::log(std::max(l, 1e-6 * l0) / l0);
+  return k * l0 * stretchLog(std::max(l, 1e-6 * l0) / l0);
+}
+
+// Tension [mN] and d tension / d l [mN/mm] at length l, given 1 / l0 and 1 / l (the force
+// pass has both), without a division: the hot loop's form of the two functions here.
+struct SpringResponse {
+  double tension = 0.0;
+  double axial = 0.0;
+};
+inline SpringResponse springResponse(SpringLaw law, double k, double l0, double inverseRest,
+                                     double l, double inverseLength) noexcept {
+  if (law == SpringLaw::Hooke) return {k * (l - l0), k};
+  const double x = l * inverseRest;
+  if (!(x > 1e-6)) return springResponse(law, k, l0, inverseRest, 1e-6 * l0, 1e6 * inverseRest);
+  return {k * l0 * stretchLog(x), k * l0 * inverseLength};
 }
 
 // d tension / d l [mN/mm].

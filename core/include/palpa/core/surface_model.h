@@ -64,6 +64,9 @@ class SurfaceModel {
   Interpolant m_interpolant = Interpolant::Coons;
   std::vector<std::array<int, 8>> m_cellNodes;  // copied from the lattice at attach
   std::vector<std::uint8_t> m_cellLevel;        // and their levels
+  // #nodes: 1 where a finer level meets a coarser one (corners of coarser cells and hanging
+  // nodes); level-0 cells take their own edges as tangents there.
+  std::vector<std::uint8_t> m_chordNode;
   NodeTangents m_tangents;
   Eigen::Matrix3Xd m_nodes;           // 3 x #nodes positions of the last snapshot [mm]
   std::vector<int> m_moved;           // moved vertices, sorted by cell

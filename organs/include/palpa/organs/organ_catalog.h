@@ -70,8 +70,10 @@ std::string userDataDirectory();
 LoadedMesh loadEntryMesh(const OrganEntry& entry, double builtInResolution = 0.0,
                          const MeshScaling* rescale = nullptr);
 
-// The entry's material and lattice in the grasp's settings.
-void applyMaterial(const OrganEntry& entry, core::GraspSettings& settings);
+// The entry's material and lattice in the grasp's settings, for `model` (the tissue model
+// takes the entry's nu, or core::kTissuePoissonRatio).
+void applyMaterial(const OrganEntry& entry, core::GraspSettings& settings,
+                   core::GraspModel model = core::GraspModel::Tissue);
 
 struct ImportRequest {
   std::string source;  // the mesh file to import
