@@ -69,6 +69,45 @@ std::vector<double> column(const json& rows, const char* key) {
   return out;
 }
 
+// Section 3's force error against the FEM reference against the step's time, as Markdown.
+std::string femParetoTable(const json& fem) {
+  std::string md =
+      "| case | configuration | cell [mm] | region cell [mm] | nodes | stiffness | "
+      "FEM | force error [%] | step median [us] | p99 [us] | Pareto |\n"
+      "|---|---|---|---|---|---|---|---|---|---|---|\n";
+  for (const json& p : fem["points"]) {
+    md += "| " + p["scene"].get<std::string>() + " " + p["load"].get<std::string>() + ", jaw " +
+          cell(p["jaw_radius_mm"], "%.0f") + " mm | " + p["configuration"].get<std::string>() +
+          " | " + cell(p["cell_size_mm"]) + " | " + cell(p["region_cell_mm"]) + " | " +
+          cell(p["nodes"], "%.0f") + " | " + cell(p["stiffness"]) + " " +
+          p["unit"].get<std::string>() + " | " + cell(p["fem"]) + " | " +
+          cell(p["force_error_pct"], "%+.1f") + " | " + cell(p["step_median_us"], "%.0f") + " | " +
+          cell(p["step_p99_us"], "%.0f") + " | " + (p["pareto"].get<bool>() ? "yes" : "") + " |\n";
+  }
+  return md;
+}
+
+// Section 7 as Markdown: the two models' sizes, times and forces.
+std::string localVsWholeTable(const json& lw) {
+  std::string md = "| " + lw.value("organ", "") +
+                   " | cells | nodes | held by | step [us] | surface vertices | surface [us] | "
+                   "force at " +
+                   cell(lw["pull_mm"]) + " mm [mN] |\n|---|---|---|---|---|---|---|---|\n";
+  for (const char* side : {"local", "whole", "whole_supported"}) {
+    const json& x = lw[side];
+    md += std::string("| ") + side + " | " + cell(x["cells"], "%.0f") + " | " +
+          cell(x["nodes"], "%.0f") + " | " + x.value("held_by", "-") + " | " + cell(x["step_us"]) +
+          " | " + cell(x["surface_vertices"], "%.0f") + " | " + cell(x["surface_us"]) + " | " +
+          cell(x["force_mN"]) + " |\n";
+  }
+  md += "\nThe local lattice steps " + cell(lw["step_speedup"], "%.0f") +
+        " times faster, and the region-only interpolation " + cell(lw["surface_speedup"], "%.0f") +
+        " times faster, than the whole organ; its force differs by " +
+        cell(lw["force_diff_pct"], "%+.1f") + "% from the whole organ's held by its support (" +
+        cell(lw["force_diff_anchored_pct"], "%+.1f") + "% from the far-side anchored one's).\n";
+  return md;
+}
+
 // The Markdown report and its plots (PNG, VTK charts offscreen) from the bench's JSON.
 void writeReport(const json& j, const std::string& dir) {
   std::error_code error;
@@ -166,6 +205,30 @@ void writeReport(const json& j, const std::string& dir) {
     ui::writePlotImage(plot, (root / "pareto.png").string());
     md << "\n![Pareto](pareto.png)\n\n";
   }
+  {
+    const json& fem = s["fem"];
+    md << "Force error against the finite-element reference (" << fem.value("force", "")
+       << ") against the step's time (" << fem.value("step_timing", "")
+       << "); Pareto: " << fem.value("pareto", "") << ".\n\n"
+       << femParetoTable(fem);
+    ui::PlotSpec plot;
+    plot.title = "Force error against the FEM reference against the step's time (Pareto)";
+    plot.xTitle = "step median [us]";
+    plot.yTitle = "|force error| [%]";
+    plot.logX = true;
+    plot.logY = true;  // the paper's errors reach thousands of %, the corrected a few
+    for (const char* configuration : {"paper", "corrected"}) {
+      ui::PlotSeries series{configuration, {}, {}, true};
+      for (const json& p : fem["points"]) {
+        if (p["configuration"] != configuration) continue;
+        series.x.push_back(p["step_median_us"].get<double>());
+        series.y.push_back(std::abs(p["force_error_pct"].get<double>()));
+      }
+      plot.series.push_back(series);
+    }
+    ui::writePlotImage(plot, (root / "pareto_fem.png").string());
+    md << "\n![Pareto against the FEM reference](pareto_fem.png)\n\n";
+  }
 
   const json& m = j["mesh_size_independence"];
   md << "## 4. Mesh-size independence (Fig. 12)\n\n"
@@ -201,19 +264,8 @@ void writeReport(const json& j, const std::string& dir) {
      << " | " << sp["ring_overflows"].get<long long>() << " | "
      << sp["samples_lost"].get<long long>() << " |\n\n";
 
-  const json& lw = j["local_vs_whole"];
-  md << "## 7. What modelling only what the scene needs buys\n\n| " << lw.value("organ", "")
-     << " | cells | nodes | step [us] | surface vertices | surface "
-        "[us] |\n|---|---|---|---|---|---|\n";
-  for (const char* side : {"local", "whole"}) {
-    const json& x = lw[side];
-    md << "| " << side << " | " << cell(x["cells"], "%.0f") << " | " << cell(x["nodes"], "%.0f")
-       << " | " << cell(x["step_us"]) << " | " << cell(x["surface_vertices"], "%.0f") << " | "
-       << cell(x["surface_us"]) << " |\n";
-  }
-  md << "\nThe local lattice steps " << cell(lw["step_speedup"], "%.0f")
-     << " times faster, and the region-only interpolation " << cell(lw["surface_speedup"], "%.0f")
-     << " times faster, than the whole organ.\n";
+  md << "## 7. What modelling only what the scene needs buys\n\n"
+     << localVsWholeTable(j["local_vs_whole"]);
   if (!md) throw LoadError((root / "report.md").string(), 0, "write failed");
 }
 
@@ -241,6 +293,13 @@ int runBench(const BenchCommandOptions& o) {
   if (!o.jsonPath.empty()) writeJsonFile(o.jsonPath, j);
   if (!o.only.empty()) {
     std::printf("%s\n", j[o.only].dump(1).c_str());
+    // The tables besides, on stderr so that stdout stays the section's JSON.
+    if (o.only == "speed_vs_error") {
+      std::fprintf(stderr, "%s", femParetoTable(j[o.only]["fem"]).c_str());
+    }
+    if (o.only == "local_vs_whole") {
+      std::fprintf(stderr, "%s", localVsWholeTable(j[o.only]).c_str());
+    }
     return 0;
   }
   if (!o.reportDir.empty()) {

@@ -1,6 +1,8 @@
 // palpa bench sections 3 and 4: what the lattice's cell size and the surface interpolant cost
 // and what they buy, against a fine reference lattice, the paper's Fig. 12 comparison, and two
 // closed-form elasticity cases (plate compression, flat punch) on blocks built directly.
+// Section 3's force error against the finite-element reference is femSpeedVsError
+// (fem_accuracy.cpp, beside the reference's cases).
 
 #include <algorithm>
 #include <chrono>
@@ -355,7 +357,8 @@ nlohmann::json speedVsError(const BenchOptions& options) {
   return {{"points", points},
           {"reference", {{"cell_mm", referenceCell}, {"force_mN", referenceWrench.force.norm()}}},
           {"scene", scene},
-          {"analytic", analytic}};
+          {"analytic", analytic},
+          {"fem", femSpeedVsError(options)}};
 }
 
 nlohmann::json meshSizeIndependence(const BenchOptions& /*options*/) {

@@ -18,15 +18,20 @@ nlohmann::json paperTables(const BenchOptions& options);
 // 2. The conventional model (an N^3 lattice carrying the surface) against 4^3 cells + Coons.
 nlohmann::json conventionalVsMethod(const BenchOptions& options);
 // 3. Speed against error over cell sizes and interpolants, against a fine reference and the
-//    analytic plate compression and flat punch.
+//    analytic plate compression and flat punch; and (its "fem" part) the force error against
+//    the finite-element reference against the step's time, for the paper's configuration and
+//    the corrected one at several cell sizes, each point marked Pareto-optimal or not.
 nlohmann::json speedVsError(const BenchOptions& options);
+// Section 3's points against the finite-element reference (speedVsError()["fem"]).
+nlohmann::json femSpeedVsError(const BenchOptions& options);
 // 4. The paper's Fig. 12: force and shape with 25 mm and 8.3 mm cells on the sphere.
 nlohmann::json meshSizeIndependence(const BenchOptions& options);
 // 5. Stability on hard cases: pass or fail, max energy, max force, NaN count.
 nlohmann::json stability(const BenchOptions& options);
 // 6. The haptic loop's period percentiles with rendering and recording running.
 nlohmann::json servoPeriod(const BenchOptions& options);
-// 7. The local lattice and region-only interpolation against the whole organ.
+// 7. The local lattice and region-only interpolation against the whole organ: the time, and
+//    the force of the same pull in both.
 nlohmann::json localVsWhole(const BenchOptions& options);
 // 8. The force against the finite-element reference (data/reference/fem_reference.json), for
 //    the paper's configuration and the corrected one at the catalog's cell size and half of it.

@@ -3,13 +3,17 @@
 // `scripts/run fem`). Each reference case is simulated in two configurations: the paper's (the
 // finger's coupling springs, the region's faces fixed, springs only) as Palpa gave it before,
 // and the corrected one (the jaws' footprint, a graded lattice out to the organ's support,
-// tissue's Poisson ratio) at the catalog's cell size and at half of it.
+// tissue's Poisson ratio) at the catalog's cell size and at half of it. Section 3 takes a few
+// of the same cases for its force error against step time (femSpeedVsError).
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <vector>
 
 #include "bench_sections.h"
 #include "palpa/core/grasp.h"
@@ -76,6 +80,57 @@ std::string referencePath() {
   return (std::filesystem::path(organs::builtInOrganDirectory()).parent_path() / "reference" /
           "fem_reference.json")
       .string();
+}
+
+json loadReference(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw LoadError(path, 0, "cannot open the FEM reference (scripts/run fem makes it)");
+  try {
+    return json::parse(in);
+  } catch (const json::parse_error&) {
+    throw LoadError(path, 0, "not valid JSON");
+  }
+}
+
+using Clock = std::chrono::steady_clock;
+
+// The q-quantile of `values` (0 <= q <= 1), the nearest rank: the p99 of a few hundred steps
+// is one of them, not an interpolation between two.
+double quantile(std::vector<double> values, double q) {
+  if (values.empty()) return std::nan("");
+  const double n = static_cast<double>(values.size());
+  const size_t rank = static_cast<size_t>(std::clamp(std::ceil(q * n), 1.0, n)) - 1;
+  std::nth_element(values.begin(), values.begin() + static_cast<long>(rank), values.end());
+  return values[rank];
+}
+
+struct StepTimes {
+  double median_us = 0.0;
+  double p99_us = 0.0;
+  bool ok = false;
+};
+
+// The haptic step's cost while the hand pulls: `steps` ticks of Grasp::step ramping the load
+// from zero to its amplitude, each timed alone so that the p99 sees the slow ticks. The solver
+// settings are the haptic ones (settleCase tightens them for the force, not for this).
+StepTimes timeSteps(const core::MeshBvh& bvh, const core::GraspSettings& settings,
+                    const core::Pose& tip, const Load& load, int steps) {
+  core::Grasp grasp(bvh, settings);
+  StepTimes times;
+  if (grasp.begin(tip).status != core::GraspStatus::Started) return times;
+  std::vector<double> samples;
+  samples.reserve(static_cast<size_t>(steps));
+  times.ok = true;
+  for (int tick = 1; tick <= steps; ++tick) {
+    const core::Pose p = loaded(tip, Load{load.kind, load.amplitude * tick / steps});
+    const Clock::time_point t0 = Clock::now();
+    grasp.step(p);
+    samples.push_back(std::chrono::duration<double, std::micro>(Clock::now() - t0).count());
+    times.ok = times.ok && grasp.lastStepStatus() != core::StepStatus::NonFinite;
+  }
+  times.median_us = quantile(samples, 0.5);
+  times.p99_us = quantile(samples, 0.99);
+  return times;
 }
 
 // The 20 mm pull of the sphere against the NLGEOM neo-Hookean reference: the force at each
@@ -164,6 +219,14 @@ json largeStrain(const json& reference, const std::string& referenceDir,
           {"surface_max_mm", worst}};
 }
 
+// Whether point a dominates point b: at least as accurate and as fast, and better in one.
+bool dominates(const json& a, const json& b) {
+  const double errorA = std::abs(a.at("force_error_pct").get<double>());
+  const double errorB = std::abs(b.at("force_error_pct").get<double>());
+  const double timeA = a.at("step_median_us"), timeB = b.at("step_median_us");
+  return errorA <= errorB && timeA <= timeB && (errorA < errorB || timeA < timeB);
+}
+
 }  // namespace
 
 core::GraspSettings correctedSettings(const core::GraspSettings& catalog, double jawRadius_mm,
@@ -180,14 +243,7 @@ core::GraspSettings correctedSettings(const core::GraspSettings& catalog, double
 
 json femAccuracy(const BenchOptions& options) {
   const std::string path = referencePath();
-  std::ifstream in(path);
-  if (!in) throw LoadError(path, 0, "cannot open the FEM reference (scripts/run fem makes it)");
-  json reference;
-  try {
-    reference = json::parse(in);
-  } catch (const json::parse_error&) {
-    throw LoadError(path, 0, "not valid JSON");
-  }
+  const json reference = loadReference(path);
   const organs::OrganCatalog catalog = organs::OrganCatalog::standard();
   json cases = json::array();
   for (const json& c : reference.at("cases")) {
@@ -252,6 +308,107 @@ json femAccuracy(const BenchOptions& options) {
           {"corrected_configuration",
            "jaw footprint bonded through the cells, graded lattice to the organ's support, nu"},
           {"cases", cases}};
+}
+
+json femSpeedVsError(const BenchOptions& options) {
+  const std::string path = referencePath();
+  const json reference = loadReference(path);
+  const organs::OrganCatalog catalog = organs::OrganCatalog::standard();
+  // A few cases, not all: each point is a build, a static solve and hundreds of timed steps.
+  // The sphere's 10 mm jaw pulled normally and tangentially (quick); the cube and the liver
+  // pulled normally besides (full).
+  struct Wanted {
+    const char* scene;
+    const char* load;
+    bool quick;
+  };
+  const Wanted wanted[] = {{"sphere", "normal", true},
+                           {"sphere", "tangential", true},
+                           {"cube", "normal", false},
+                           {"liver", "normal", false}};
+  const double jaw_mm = 10.0;
+  const double nu = 0.45;
+  const int steps = options.quick ? 200 : 500;
+  // The catalog's cell size, half of it, and twice it (the corrected lattice keeps its cells
+  // at the jaw's size near the grip; the cell size sets how coarse it grows away from it).
+  const double cellFactors[] = {0.5, 1.0, 2.0};
+
+  json points = json::array();
+  for (const Wanted& w : wanted) {
+    if (options.quick && !w.quick) continue;
+    const json* found = nullptr;
+    for (const json& c : reference.at("cases")) {
+      if (c.at("scene") == w.scene && c.at("load") == w.load &&
+          c.at("jaw_radius_mm").get<double>() == jaw_mm && c.at("nu").get<double>() == nu) {
+        found = &c;
+      }
+    }
+    const organs::OrganEntry* entry = catalog.find(w.scene);
+    if (found == nullptr || entry == nullptr) continue;
+    const json& c = *found;
+    const organs::LoadedMesh mesh = organs::loadEntryMesh(*entry);
+    const core::MeshBvh bvh(mesh.mesh);
+    core::GraspSettings base;
+    organs::applyMaterial(*entry, base);
+    base.youngsModulus_kPa = c.at("E_kPa");
+    core::Pose tip;
+    const json& p0 = c.at("grasp_point_mm");
+    tip.position = Eigen::Vector3d(p0[0], p0[1], p0[2]);
+    const Load load{c.at("load"), c.at("amplitude")};
+    const double below_mm = c.at("support").at("z_mm");
+    const double fem = c.at("stiffness");
+    const size_t first = points.size();
+    for (const char* configuration : {"paper", "corrected"}) {
+      for (const double factor : cellFactors) {
+        core::GraspSettings s = std::string(configuration) == "paper"
+                                    ? base
+                                    : correctedSettings(base, jaw_mm, nu, below_mm);
+        s.cellSize_mm = base.cellSize_mm * factor;
+        const Measured m = settleCase(bvh, s, tip, load);
+        const StepTimes t = timeSteps(bvh, s, tip, load, steps);
+        points.push_back({{"scene", w.scene},
+                          {"jaw_radius_mm", jaw_mm},
+                          {"load", load.kind},
+                          {"nu", nu},
+                          {"configuration", configuration},
+                          {"cell_size_mm", s.cellSize_mm},
+                          {"cell_factor", factor},  // of the catalog's
+                          {"region_cell_mm", core::regionCellSize(s)},
+                          {"nodes", m.nodes},
+                          {"unit", c.at("stiffness_unit")},
+                          {"fem", fem},
+                          {"stiffness", m.stiffness},
+                          {"force_error_pct", 100.0 * (m.stiffness / fem - 1.0)},
+                          {"step_median_us", t.median_us},
+                          {"step_p99_us", t.p99_us},
+                          {"converged", m.ok && t.ok}});
+      }
+    }
+    // Pareto-optimal within the case: no other setting of the same scene and pull is at least
+    // as fast and as accurate and better in one (|error|, the median step).
+    for (size_t i = first; i < points.size(); ++i) {
+      bool dominated = false;
+      for (size_t j = first; j < points.size() && !dominated; ++j) {
+        dominated = j != i && dominates(points[j], points[i]);
+      }
+      points[i]["pareto"] = !dominated;
+    }
+  }
+  char pull[160];
+  std::snprintf(pull, sizeof pull,
+                "%d steps of Grasp::step (1 ms) ramping the pull from 0 to the case's amplitude, "
+                "each timed alone",
+                steps);
+  return {{"reference", path},
+          {"jaw_radius_mm", jaw_mm},
+          {"nu", nu},
+          {"steps", steps},
+          {"step_timing", pull},
+          {"force", "static equilibrium (Grasp::settle, CG to 1e-9) at the case's amplitude"},
+          {"pareto",
+           "no other point of the same case is at least as fast (median step) and as "
+           "accurate (|force error|), and better in one"},
+          {"points", points}};
 }
 
 }  // namespace palpa::app::bench

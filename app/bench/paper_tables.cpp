@@ -1,11 +1,13 @@
 // palpa bench, sections 1, 2 and 7: the paper's Tables 1 and 2 remeasured, the conventional
-// model against the method, and the local lattice against the whole organ. Wall times by
-// std::chrono::steady_clock, single-threaded, medians over repetitions; each repetition runs a
-// batch of calls long enough for the clock (a 2^3 step takes a few microseconds).
+// model against the method, and the local lattice against the whole organ (time, and the force
+// of the same pull). Wall times by std::chrono::steady_clock, single-threaded, medians over
+// repetitions; each repetition runs a batch of calls long enough for the clock (a 2^3 step
+// takes a few microseconds).
 #include <algorithm>
 #include <array>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <exception>
 #include <limits>
 #include <memory>
@@ -387,7 +389,18 @@ OrganScene organScene() {
   scene.name = "sphere";
   scene.mesh = makeSphere(45.0, 24);
   scene.settings = GraspSettings{};
+  scene.settings.support = {true, -40.0};  // the catalog sphere's
   return scene;
+}
+
+// What holds a model of the organ in place.
+std::string heldBy(const GraspSettings& settings, BuildStatus status) {
+  if (settings.boundary == RegionBoundary::Graded && settings.support.below) {
+    char text[64];
+    std::snprintf(text, sizeof text, "support glued (z <= %.1f mm)", settings.support.z_mm);
+    return text;
+  }
+  return status == BuildStatus::WholeObject ? "far side anchored" : "region faces fixed";
 }
 
 // One model of the organ: the grasp's lattice and the surface it carries, timed.
@@ -416,9 +429,34 @@ Json measureGrasp(const MeshBvh& bvh, const TriangleMesh& mesh, const GraspSetti
   const double surface_us = surfaceUpdateUs(surface, snapshot, timing);
   return {{"cells", grasp.lattice().cellCount()},
           {"nodes", grasp.lattice().nodeCount()},
+          {"fixed_nodes", grasp.lattice().fixedCount()},
+          // A lattice that holds the whole organ has no cut faces to fix: the builder anchors
+          // its far side instead, which is then what holds the organ.
+          {"held_by", heldBy(settings, start.build.status)},
           {"step_us", step_us},
           {"surface_vertices", attach.movedVertices},
           {"surface_us", surface_us}};
+}
+
+// The force on the hand [mN] at the static equilibrium of a pull of kForcePull_mm along +z
+// (out of the organ at its most anterior point), on a fresh grasp: the timed motion's history
+// must not enter the comparison. CG converged well past what a hand feels, as a reference.
+constexpr double kForcePull_mm = 1.0;
+
+Json measureForce(const MeshBvh& bvh, const GraspSettings& settings, const Pose& tip) {
+  GraspSettings s = settings;
+  s.solver.cgTolerance = 1e-9;
+  s.solver.maxCgIterations = 20000;
+  Grasp grasp(bvh, s);
+  if (grasp.begin(tip).status != GraspStatus::Started) {
+    throw std::runtime_error("localVsWhole: the grasp did not start");
+  }
+  Pose pulled = tip;
+  pulled.position.z() += kForcePull_mm;
+  const Wrench wrench = grasp.settle(pulled);
+  return {{"force_mN", wrench.force.norm()},
+          {"force_z_mN", wrench.force.z()},
+          {"settled", grasp.lastStepStatus() == StepStatus::Ok}};
 }
 
 }  // namespace
@@ -442,14 +480,37 @@ nlohmann::json localVsWhole(const BenchOptions& options) {
   GraspSettings whole = scene.settings;
   whole.cells = 2 * (static_cast<int>(std::ceil(reach_mm / L)) + 1);
 
-  const Json local = measureGrasp(bvh, scene.mesh, scene.settings, tip, timing);
-  const Json all = measureGrasp(bvh, scene.mesh, whole, tip, timing);
+  // That lattice cuts no face of the organ, so the builder anchors its far side, and a pull
+  // mostly swings the organ about the anchor. The force's reference is the whole organ held as
+  // the scene holds it: the same cells, as one graded level widened to hold the organ (so no
+  // region faces), glued by the catalog's support.
+  GraspSettings held = whole;
+  held.boundary = RegionBoundary::Graded;
+  held.maxLevels = 1;
+  held.gradedCells = 4 * ((whole.cells + 3) / 4);
+
+  Json local = measureGrasp(bvh, scene.mesh, scene.settings, tip, timing);
+  Json all = measureGrasp(bvh, scene.mesh, whole, tip, timing);
+  Json supported = measureGrasp(bvh, scene.mesh, held, tip, timing);
+  local.update(measureForce(bvh, scene.settings, tip));
+  all.update(measureForce(bvh, whole, tip));
+  supported.update(measureForce(bvh, held, tip));
+  const double local_mN = local["force_mN"].get<double>();
+  // The error the local model makes, signed: + is stiffer than the whole organ.
+  auto differencePct = [local_mN](const Json& other) {
+    const double other_mN = other["force_mN"].get<double>();
+    return 100.0 * (local_mN - other_mN) / other_mN;
+  };
   return {{"organ", scene.name},
           {"triangles", scene.mesh.triangleCount()},
+          {"pull_mm", kForcePull_mm},
           {"local", local},
           {"whole", all},
+          {"whole_supported", supported},
           {"step_speedup", all["step_us"].get<double>() / local["step_us"].get<double>()},
-          {"surface_speedup", all["surface_us"].get<double>() / local["surface_us"].get<double>()}};
+          {"surface_speedup", all["surface_us"].get<double>() / local["surface_us"].get<double>()},
+          {"force_diff_pct", differencePct(supported)},
+          {"force_diff_anchored_pct", differencePct(all)}};
 }
 
 }  // namespace palpa::app::bench

@@ -1,13 +1,17 @@
 // palpa bench section 8 at its quick size: the force on the hand against the committed
 // finite-element reference (data/reference/fem_reference.json, CalculiX on gmsh meshes), for
 // the sphere and the cube grasped by a 10 mm jaw and pulled normally, tangentially and
-// twisted, at the catalog's cell size; and the 20 mm pull against the NLGEOM reference.
+// twisted, at the catalog's cell size; and the 20 mm pull against the NLGEOM reference. And
+// section 3's force error against the same reference against the step's time.
 
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <cstdio>
+#include <map>
+#include <set>
 #include <string>
+#include <vector>
 
 #include "bench/bench_sections.h"
 
@@ -64,6 +68,90 @@ TEST(FemAccuracy, LargePullStaysNearTheNeoHookeanReference) {
   }
   EXPECT_GT(large["surface_points"].get<int>(), 500);
   EXPECT_LT(large["surface_rms_mm"].get<double>(), 1.5);
+}
+
+TEST(FemSpeedVsError, CorrectedPointsAreAccurateAndParetoFlagsAreConsistent) {
+  const nlohmann::json result = femSpeedVsError({.quick = true});
+  const nlohmann::json& points = result["points"];
+  // Quick: the sphere's 10 mm jaw pulled normally and tangentially, both configurations at
+  // three cell sizes each.
+  ASSERT_EQ(points.size(), 12u);
+  std::map<std::string, std::vector<const nlohmann::json*>> byCase;
+  std::map<std::string, std::set<double>> cellSizes;
+  for (const nlohmann::json& p : points) {
+    const std::string configuration = p["configuration"];
+    const double error_pct = p["force_error_pct"];
+    const double median_us = p["step_median_us"], p99_us = p["step_p99_us"];
+    std::printf(
+        "%-6s %-10s %-9s cell %4.1f mm, %6d nodes: %8.2f (FEM %6.2f) %+7.1f%%, step %7.0f "
+        "us, p99 %7.0f us%s\n",
+        p["scene"].get<std::string>().c_str(), p["load"].get<std::string>().c_str(),
+        configuration.c_str(), p["cell_size_mm"].get<double>(), p["nodes"].get<int>(),
+        p["stiffness"].get<double>(), p["fem"].get<double>(), error_pct, median_us, p99_us,
+        p["pareto"].get<bool>() ? "  pareto" : "");
+    EXPECT_TRUE(p["converged"].get<bool>()) << p;
+    EXPECT_TRUE(std::isfinite(error_pct)) << p;
+    // The error is the one the stiffness and the reference give.
+    EXPECT_NEAR(error_pct, 100.0 * (p["stiffness"].get<double>() / p["fem"].get<double>() - 1.0),
+                1e-9);
+    // Times are reported, not judged (the machine is shared); a p99 is not below the median.
+    EXPECT_GT(median_us, 0.0);
+    EXPECT_GE(p99_us, median_us);
+    // Section 5's 15%, where the issue sets it: at the catalog's cell size and half of it the
+    // corrected configuration holds it and the paper's misses it by far (+160% and more). At
+    // twice the cell size neither is held to it: the corrected lattice grows coarse near the
+    // jaw (-10% normal, -21% tangential), and the paper's force, which falls as its cells
+    // grow, happens to cross the reference on the normal pull (+3%).
+    const double factor = p["cell_factor"];  // of the catalog's cell size
+    EXPECT_TRUE(configuration == "corrected" || configuration == "paper") << p;
+    if (factor <= 1.0 + 1e-9) {
+      if (configuration == "corrected") {
+        EXPECT_LT(std::abs(error_pct), 15.0) << p;
+      } else {
+        EXPECT_GT(std::abs(error_pct), 15.0) << p;
+      }
+    }
+    const std::string key = p["scene"].get<std::string>() + " " + p["load"].get<std::string>();
+    byCase[key].push_back(&p);
+    cellSizes[key + " " + configuration].insert(p["cell_size_mm"].get<double>());
+  }
+  EXPECT_EQ(byCase.size(), 2u);
+  for (const auto& [key, sizes] : cellSizes) EXPECT_EQ(sizes.size(), 3u) << key;
+  for (const auto& [key, group] : byCase) {
+    // The corrected force does not depend on the cut: at half the catalog's cell size it is
+    // within 2% of its value at the catalog's (the cells at the jaw are 5 mm in both), and its
+    // error does not grow as the cells shrink. The paper's more than doubles from twice the
+    // catalog's cell size to half of it (its region and its fixed faces shrink with the cells).
+    std::map<std::string, std::map<double, double>> stiffness, error;
+    for (const nlohmann::json* p : group) {
+      const std::string configuration = (*p)["configuration"];
+      const double factor = (*p)["cell_factor"];
+      stiffness[configuration][factor] = (*p)["stiffness"];
+      error[configuration][factor] = std::abs((*p)["force_error_pct"].get<double>());
+    }
+    EXPECT_NEAR(stiffness["corrected"][0.5] / stiffness["corrected"][1.0], 1.0, 0.02) << key;
+    EXPECT_LE(error["corrected"][0.5], error["corrected"][2.0]) << key;
+    EXPECT_GT(stiffness["paper"][0.5], 2.0 * stiffness["paper"][2.0]) << key;
+  }
+  // Pareto flags, recomputed: a flagged point is dominated by no point of its case (at least
+  // as accurate and as fast, better in one), an unflagged one by some point.
+  for (const auto& [key, group] : byCase) {
+    int flagged = 0;
+    for (const nlohmann::json* p : group) {
+      const double error = std::abs((*p)["force_error_pct"].get<double>());
+      const double time = (*p)["step_median_us"];
+      bool dominated = false;
+      for (const nlohmann::json* q : group) {
+        const double qError = std::abs((*q)["force_error_pct"].get<double>());
+        const double qTime = (*q)["step_median_us"];
+        dominated = dominated || (q != p && qError <= error && qTime <= time &&
+                                  (qError < error || qTime < time));
+      }
+      EXPECT_EQ((*p)["pareto"].get<bool>(), !dominated) << key << ": " << *p;
+      flagged += (*p)["pareto"].get<bool>() ? 1 : 0;
+    }
+    EXPECT_GE(flagged, 1) << key;
+  }
 }
 
 }  // namespace

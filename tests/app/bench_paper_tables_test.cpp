@@ -137,5 +137,39 @@ TEST(LocalVsWhole, QuickLocalModelIsSmaller) {
   EXPECT_NEAR(result["surface_speedup"].get<double>(), surfaceRatio, 1e-9 * surfaceRatio);
 }
 
+TEST(LocalVsWhole, QuickReportsTheForceOfTheSamePullInBoth) {
+  const Json result = localVsWhole({.quick = true});
+  ASSERT_TRUE(positiveFinite(result["pull_mm"]));
+  for (const char* part : {"local", "whole", "whole_supported"}) {
+    SCOPED_TRACE(part);
+    const Json& model = result[part];
+    EXPECT_TRUE(model["settled"].get<bool>());
+    EXPECT_TRUE(positiveFinite(model["force_mN"]));
+    // Pulled out of the organ, it pulls the hand back in.
+    EXPECT_LT(model["force_z_mN"].get<double>(), 0.0);
+    EXPECT_TRUE(model["held_by"].is_string());
+  }
+  const Json& supported = result["whole_supported"];
+  // The force's reference is the same cells as the timed whole organ, held by the support.
+  EXPECT_EQ(supported["cells"], result["whole"]["cells"]);
+  EXPECT_EQ(supported["nodes"], result["whole"]["nodes"]);
+  EXPECT_EQ(supported["fixed_nodes"].get<int>(), 0);
+  // Held at its base, the organ resists along the pull (the far-side anchored one swings).
+  EXPECT_LT(supported["force_z_mN"].get<double>(), -0.9 * supported["force_mN"].get<double>());
+  const double local = result["local"]["force_mN"];
+  auto expected = [local](const Json& other) {
+    return 100.0 * (local - other["force_mN"].get<double>()) / other["force_mN"].get<double>();
+  };
+  for (const char* key : {"force_diff_pct", "force_diff_anchored_pct"}) {
+    ASSERT_TRUE(result[key].is_number()) << key;
+    EXPECT_TRUE(std::isfinite(result[key].get<double>())) << key;
+  }
+  EXPECT_NEAR(result["force_diff_pct"].get<double>(), expected(supported), 1e-9);
+  EXPECT_NEAR(result["force_diff_anchored_pct"].get<double>(), expected(result["whole"]), 1e-9);
+  // The local region's fixed faces, a cell or two from the grip, stiffen it (issue 14: the
+  // paper's region boundary adds to the force): +73% on the liver.
+  EXPECT_GT(result["force_diff_pct"].get<double>(), 10.0);
+}
+
 }  // namespace
 }  // namespace palpa::app::bench
