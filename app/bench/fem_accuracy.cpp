@@ -349,7 +349,7 @@ json femSpeedVsError(const BenchOptions& options) {
     const organs::LoadedMesh mesh = organs::loadEntryMesh(*entry);
     const core::MeshBvh bvh(mesh.mesh);
     core::GraspSettings base;
-    organs::applyMaterial(*entry, base);
+    organs::applyMaterial(*entry, base, core::GraspModel::Paper);
     base.youngsModulus_kPa = c.at("E_kPa");
     core::Pose tip;
     const json& p0 = c.at("grasp_point_mm");
