@@ -43,6 +43,7 @@ struct ScoreOptions {
   MeshSourceOptions source;
   std::string db;
   bool realtime = false;
+  bool rough = false;  // play the scenario's rough script instead of its careful one
   bool all = false;
   int jobs = 2;
   std::string jsonPath;
@@ -100,12 +101,14 @@ int runScore(const ScoreOptions& o) {
     input = "replay of session " + std::to_string(o.replay);
   } else {
     std::string script = o.script;
-    if (o.trajectory.empty() && script.empty()) script = scenario.scriptPath;
+    if (o.trajectory.empty() && script.empty()) {
+      script = o.rough ? scenario.roughScriptPath : scenario.scriptPath;
+    }
     if (o.trajectory.empty() && script.empty()) {
       std::fprintf(stderr,
-                   "palpa score: scenario %s has no script: give --script, --trajectory "
+                   "palpa score: scenario %s has no %sscript: give --script, --trajectory "
                    "or --replay\n",
-                   scenario.name.c_str());
+                   scenario.name.c_str(), o.rough ? "rough " : "");
       return 2;
     }
     const haptics::Trajectory trajectory = o.trajectory.empty()
@@ -290,10 +293,17 @@ Action addScoreCommand(CLI::App& app) {
       ->excludes(all);
   cmd->add_option("--trainee", o->trainee, "who the session is recorded for")->excludes(all);
   CLI::Option* script = cmd->add_option("--script", o->script, "JSON keyframes to play");
-  CLI::Option* csv =
-      cmd->add_option("--trajectory", o->trajectory, "CSV trajectory to play")->excludes(script);
+  CLI::Option* rough =
+      cmd->add_flag("--rough", o->rough,
+                    "play the scenario's rough script (fast, overshooting, over the safe force) "
+                    "instead of its careful one")
+          ->excludes(script);
+  CLI::Option* csv = cmd->add_option("--trajectory", o->trajectory, "CSV trajectory to play")
+                         ->excludes(script)
+                         ->excludes(rough);
   cmd->add_option("--replay", o->replay, "replay a recorded session's stylus (its id)")
       ->excludes(script)
+      ->excludes(rough)
       ->excludes(csv)
       ->check(CLI::PositiveNumber);
   cmd->add_option("--organ", o->organ, "override the scenario's organ (a name or a mesh file)");

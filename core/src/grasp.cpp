@@ -120,12 +120,34 @@ GraspStart Grasp::begin(const Pose& tip) {
     m_solver->setCoupling(m_coupling.nodes(), m_coupling.stiffness());
   }
   m_solver->setBonds(&m_gripBond, &m_supportBond);
+  const double reach =
+      m_settings.grip == GripMode::Jaw ? 2.0 * m_settings.jawRadius_mm : m_settings.r0_mm;
+  m_strainSprings.clear();
+  for (size_t s = 0; s < m_lattice.springs.size(); ++s) {
+    const Spring& spring = m_lattice.springs[s];
+    if ((m_lattice.restPositions.col(spring.i) - closest.point).norm() <= reach &&
+        (m_lattice.restPositions.col(spring.j) - closest.point).norm() <= reach) {
+      m_strainSprings.push_back(static_cast<int>(s));
+    }
+  }
   m_state = GraspState::Holding;
   m_lastReport = {};
   start.status = GraspStatus::Started;
   start.build_ms =
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   return start;
+}
+
+double Grasp::gripStrain() const noexcept {
+  if (m_solver == nullptr) return 0.0;
+  const Eigen::Matrix3Xd& x = m_solver->positions();
+  double strain = 0.0, length = 0.0;
+  for (const int s : m_strainSprings) {
+    const Spring& spring = m_lattice.springs[s];
+    strain += std::abs((x.col(spring.j) - x.col(spring.i)).norm() - spring.restLength);
+    length += spring.restLength;
+  }
+  return length > 0.0 ? strain / length : 0.0;
 }
 
 void Grasp::snapshot(LatticeSnapshot& out) const noexcept {

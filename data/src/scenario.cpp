@@ -20,8 +20,8 @@ using nlohmann::json;
 // The rubric's items, in the order the score lists them.
 const std::set<std::string> kWeightNames = {"completion", "force",      "time",
                                             "economy",    "smoothness", "tissue"};
-const std::set<std::string> kTopFields = {"name",   "description", "organ",  "task",
-                                          "limits", "script",      "weights"};
+const std::set<std::string> kTopFields = {"name",   "description", "organ",        "task",
+                                          "limits", "script",      "rough_script", "weights"};
 const std::set<std::string> kTaskFields = {"kind",        "target_mm", "direction",
                                            "distance_mm", "angle_deg", "tolerance_mm"};
 const std::set<std::string> kLimitFields = {"safe_force_N", "time_s"};
@@ -198,14 +198,17 @@ Scenario parseScenario(const std::string& text, const std::string& path) {
   s.safeForce_mN = 1000.0 * r.positive(limits, "limits.", "safe_force_N", kMaxSafeForce_N, "N");
   s.timeLimit_s = r.positive(limits, "limits.", "time_s", kMaxTime_s, "s");
 
-  if (doc.contains("script")) {
-    const std::string script = r.string(doc, "", "script");
-    if (script.empty()) r.fail("'script' must not be empty");
-    // Relative to the scenario's own folder, so that the data folder can move as a whole.
+  // Scripts are relative to the scenario's own folder, so that the data folder can move as a
+  // whole.
+  auto scriptField = [&](const char* field) {
+    const std::string script = r.string(doc, "", field);
+    if (script.empty()) r.fail(std::string("'") + field + "' must not be empty");
     fs::path p(script);
     if (p.is_relative()) p = fs::path(path).parent_path() / p;
-    s.scriptPath = fs::absolute(p).lexically_normal().string();
-  }
+    return fs::absolute(p).lexically_normal().string();
+  };
+  if (doc.contains("script")) s.scriptPath = scriptField("script");
+  if (doc.contains("rough_script")) s.roughScriptPath = scriptField("rough_script");
   if (doc.contains("weights")) s.weights = parseWeights(doc.at("weights"), r);
   return s;
 }
@@ -237,6 +240,7 @@ std::string scenarioJson(const Scenario& scenario) {
       {"limits",
        {{"safe_force_N", scenario.safeForce_mN / 1000.0}, {"time_s", scenario.timeLimit_s}}}};
   if (!scenario.scriptPath.empty()) doc["script"] = scenario.scriptPath;
+  if (!scenario.roughScriptPath.empty()) doc["rough_script"] = scenario.roughScriptPath;
   if (!scenario.weights.empty()) doc["weights"] = scenario.weights;
   return doc.dump();
 }

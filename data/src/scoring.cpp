@@ -14,8 +14,10 @@ namespace {
 // are assumptions to be calibrated against instructors' ratings.
 //
 // Force: the seconds above the safe force plus the excess impulse in seconds at the safe force
-// (t_above + I_excess / F_safe) use up a budget of half the time limit.
-constexpr double kForceBudgetOfLimit = 0.5;
+// (t_above + I_excess / F_safe) use up a budget of an eighth of the time limit (1 s of an 8 s
+// task): the safe force is where grasped tissue is damaged, so a yank held over it for a
+// second is no longer a small slip. Half the limit let a rough run lose 4 of 25 points.
+constexpr double kForceBudgetOfLimit = 0.125;
 // Time: full marks within the limit, none at this multiple of it.
 constexpr double kTimeZeroAtLimits = 2.0;
 // Smoothness: s = 1 / (1 + J / J0), J the RMS jerk with Palpa's 10 ms smoothing (metrics.cpp).
@@ -24,7 +26,8 @@ constexpr double kTimeZeroAtLimits = 2.0;
 // 1 s has an RMS jerk of sqrt(720) * 20 mm / (1 s)^3 ~ 540 mm/s^3 and scores 0.95; the built-in
 // keyframe scripts, whose speed jumps at every keyframe, measure 2e4..8e4 and score 0.1..0.35.
 constexpr double kJerkReference_mmps3 = 1e4;
-// Tissue: the lattice's largest spring strain; full marks up to 20%, none from 60%.
+// Tissue: the largest strain of the tissue at the grip over the session (the mean over a ball
+// of the instrument's size, core::Grasp::gripStrain); full marks up to 20%, none from 60%.
 constexpr double kStrainSafe = 0.2;
 constexpr double kStrainZero = 0.6;
 
@@ -120,7 +123,7 @@ Graded tissue(std::span<const Metric> m) {
   const double e = metricValue(m, "max_strain");
   if (!std::isfinite(e)) return {0.0, "no max_strain"};
   const double score = std::clamp((kStrainZero - e) / (kStrainZero - kStrainSafe), 0.0, 1.0);
-  return {score, "max strain " + percent(e) + (e <= kStrainSafe ? " within " : ", over ") +
+  return {score, "strain at the grip " + percent(e) + (e <= kStrainSafe ? " within " : ", over ") +
                      percent(kStrainSafe)};
 }
 

@@ -59,6 +59,19 @@ class Builder {
   std::vector<TrajectorySample> m_rows;
 };
 
+// Minimum-jerk timing s(u) = 10 u^3 - 15 u^4 + 6 u^5 (Flash & Hogan 1985): a hand's point-to-
+// point reach, at rest at both ends. An eased move is laid as this many keyframes on it.
+constexpr int kEaseKeys = 50;
+double minimumJerk(double u) {
+  return u * u * u * (10.0 + u * (-15.0 + 6.0 * u));
+}
+
+bool eased(Builder& b, const json& step) {
+  if (!step.contains("ease")) return false;
+  if (!step["ease"].is_boolean()) b.fail("'ease' must be true or false");
+  return step["ease"].get<bool>();
+}
+
 const char* stepKind(const json& step) {
   for (const char* kind : {"grasp_at_mm", "move_mm", "twist_deg", "hold_s", "release"}) {
     if (step.contains(kind)) return kind;
@@ -118,20 +131,33 @@ Trajectory parseKeyframeScript(const std::string& text, const std::string& name)
       b.keep();
     } else if (k == "move_mm") {
       const Eigen::Vector3d by = b.vector(step, "move_mm");
-      b.advance(b.number(step, "over_s", true));
-      b.now().pose.position += by;
-      b.keep();
+      const double over = b.number(step, "over_s", true);
+      const int keys = eased(b, step) ? kEaseKeys : 1;
+      const Eigen::Vector3d from = b.now().pose.position;
+      for (int key = 1; key <= keys; ++key) {
+        const double u = static_cast<double>(key) / keys;
+        b.advance(over / keys);
+        b.now().pose.position = from + (keys == 1 ? u : minimumJerk(u)) * by;
+        b.keep();
+      }
     } else if (k == "twist_deg") {
       const double angle = b.number(step, "twist_deg", false) * kPi / 180.0;
       const Eigen::Vector3d axis =
           step.contains("axis") ? b.vector(step, "axis") : Eigen::Vector3d::UnitZ();
       if (!(axis.norm() > 0.0)) b.fail("'axis' must not be zero");
       const double over = b.number(step, "over_s", true);
+      // Keyframes a quarter turn apart at most, so that interpolating between two of them
+      // takes the turn's way round.
       const int turns = std::max(1, static_cast<int>(std::ceil(std::abs(angle) / (0.5 * kPi))));
-      const Eigen::Quaterniond turn(Eigen::AngleAxisd(angle / turns, axis.normalized()));
-      for (int t = 0; t < turns; ++t) {
-        b.advance(over / turns);
-        b.now().pose.orientation = (turn * b.now().pose.orientation).normalized();
+      const int keys = eased(b, step) ? std::max(kEaseKeys, turns) : turns;
+      const Eigen::Quaterniond from = b.now().pose.orientation;
+      for (int key = 1; key <= keys; ++key) {
+        const double u = static_cast<double>(key) / keys;
+        b.advance(over / keys);
+        const double share = keys == turns ? u : minimumJerk(u);
+        b.now().pose.orientation =
+            (Eigen::Quaterniond(Eigen::AngleAxisd(share * angle, axis.normalized())) * from)
+                .normalized();
         b.keep();
       }
     } else if (k == "hold_s") {

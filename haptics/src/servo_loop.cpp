@@ -173,8 +173,7 @@ void ServoLoop::tick() noexcept {
   sample.toolEvents = tool.events;
   sample.safetyEvents = safe.events;
   sample.graspId = graspId;
-  if (grasp != nullptr)
-    sample.maxStrain = core::maxSpringStrain(grasp->lattice(), grasp->solver().positions());
+  if (grasp != nullptr) sample.maxStrain = grasp->gripStrain();
   const std::int64_t end = nowNs();
   sample.busy_us = static_cast<float>(1e-3 * static_cast<double>(end - start));
   sample.period_us = static_cast<float>(period_us);

@@ -76,6 +76,32 @@ TEST_F(ScoreCommand, RecordsEveryTickAndScoresTheSession) {
   EXPECT_NEAR(sessions[0]["score"].get<double>(), score, 1e-9);
 }
 
+// Every built-in scenario ships a careful script (slow, eased, under the safe force) and a
+// rough one (fast, overshooting, held over it); with the tissue's forces the rubric puts the
+// careful run at least 20 points above the rough one, both doing the whole task.
+TEST_F(ScoreCommand, EveryScenariosCarefulRunScoresTwentyPointsAboveItsRoughOne) {
+  for (const char* scenario :
+       {"sphere_retract", "liver_retract", "liver_twist", "liver_pull_twist", "kidney_probe"}) {
+    json runs[2];
+    for (const bool rough : {false, true}) {
+      const std::string out = path(std::string(scenario) + (rough ? "_rough" : "") + ".json");
+      const Result r = run("score --scenario " + std::string(scenario) + " --trainee t --quiet" +
+                           (rough ? " --rough" : "") + " --db " + path("s.db") + " --json " + out);
+      ASSERT_EQ(r.exitCode, 0) << scenario << r.output;
+      runs[rough] = readJson(out);
+    }
+    const json& careful = runs[0];
+    const json& rough = runs[1];
+    EXPECT_EQ(careful["score"]["completion"].get<double>(), 1.0) << scenario;
+    EXPECT_EQ(rough["score"]["completion"].get<double>(), 1.0) << scenario;
+    const double safe_N = 2.0;
+    EXPECT_LT(careful["metrics"]["peak_force_N"]["value"].get<double>(), safe_N) << scenario;
+    EXPECT_GT(rough["metrics"]["peak_force_N"]["value"].get<double>(), safe_N) << scenario;
+    EXPECT_GE(careful["score"]["total"].get<double>(), rough["score"]["total"].get<double>() + 20.0)
+        << scenario;
+  }
+}
+
 TEST_F(ScoreCommand, ASessionThatNeverTouchesTheOrganScoresZero) {
   // The tool waved above the sphere (top at 45 mm) and never grasped: only work done counts,
   // so nothing scores, although the force never exceeded the safe force.

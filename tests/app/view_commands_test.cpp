@@ -85,16 +85,17 @@ TEST_F(ViewCommands, TrainWindowRendersAScriptedGraspAndRecordsIt) {
 
 TEST_F(ViewCommands, SnapshotsAtRestAndMidPullDifferMostWhereThePullIs) {
   const std::string db = recordSphere();
-  for (const char* at : {"0", "0.7"}) {
+  for (const char* at : {"0", "1.5"}) {
     const Result r = run("review --session 1 --size 400x320 --db " + db + " --snapshot " +
                          path(std::string("at") + at + ".png") + " --at " + at);
     ASSERT_EQ(r.exitCode, 0) << r.output;
   }
   const Png rest = readPng(path("at0.png"));
-  const Png pulled = readPng(path("at0.7.png"));
+  const Png pulled = readPng(path("at1.5.png"));
   ASSERT_EQ(rest.rgb.size(), pulled.rgb.size());
   ASSERT_EQ(rest.width, 400);
-  // The sphere is grasped on top and pulled up 11 mm; the tool comes down to it from above.
+  // The sphere is grasped on top and pulled up 10 mm (halfway through the careful script's
+  // eased 20 mm); the tool comes down to it from above.
   // The whole sphere follows (the tissue model's lattice holds all of it, glued below
   // z = -40), so its shading shifts everywhere a little; strong changes are at the pull, and
   // the glued base does not move.
@@ -135,8 +136,8 @@ TEST_F(ViewCommands, VideoIsOggTheoraWithAFramePerStep) {
   const Result r =
       run("review --session 1 --size 160x128 --fps 10 --db " + db + " --video " + path("v.ogv"));
   ASSERT_EQ(r.exitCode, 0) << r.output;
-  // 2.0 s of session at 10 fps: frames at 0, 0.1, ..., 2.0.
-  EXPECT_NE(r.output.find("21 frames at 10 fps"), std::string::npos) << r.output;
+  // 3.5 s of session (the careful sphere_retract script) at 10 fps: frames at 0, 0.1, ..., 3.5.
+  EXPECT_NE(r.output.find("36 frames at 10 fps"), std::string::npos) << r.output;
   std::ifstream in(path("v.ogv"), std::ios::binary);
   std::string head(256, '\0');
   in.read(head.data(), static_cast<std::streamsize>(head.size()));

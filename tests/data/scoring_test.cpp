@@ -85,18 +85,18 @@ TEST(ScoringTest, PerfectMetricsScoreOneHundred) {
 TEST(ScoringTest, WeightsNormalise) {
   Scenario s = scenario();
   s.weights = {{"completion", 3}, {"force", 1}};  // the others weigh nothing
-  const Score score = scoreSession(with(perfect(), "time_above_safe_s", 2.0), s);
+  const Score score = scoreSession(with(perfect(), "time_above_safe_s", 0.5), s);
   EXPECT_NEAR(item(score, "completion").weight, 0.75, 1e-12);
   EXPECT_NEAR(item(score, "force").weight, 0.25, 1e-12);
   EXPECT_EQ(item(score, "time").weight, 0.0);
   double sum = 0.0;
   for (const ScoreItem& i : score.items) sum += i.weight;
   EXPECT_NEAR(sum, 1.0, 1e-12);
-  // 2 s above of a 4 s budget: force 0.5, so 75 + 12.5.
+  // 0.5 s above of a 1 s budget: force 0.5, so 75 + 12.5.
   EXPECT_NEAR(score.total, 87.5, 1e-9);
   // Scaling every weight changes nothing.
   for (auto& [name, w] : s.weights) w *= 7.0;
-  EXPECT_NEAR(scoreSession(with(perfect(), "time_above_safe_s", 2.0), s).total, 87.5, 1e-9);
+  EXPECT_NEAR(scoreSession(with(perfect(), "time_above_safe_s", 0.5), s).total, 87.5, 1e-9);
   // No weights at all: the defaults, 40/25/10/10/5/10.
   s.weights.clear();
   const Score defaults = scoreSession(perfect(), s);
@@ -114,17 +114,17 @@ TEST(ScoringTest, CompletionAndEconomyAreTheirMetrics) {
 }
 
 TEST(ScoringTest, ForceAtItsBreakpoints) {
-  // Penalty seconds t_above + I / F_safe against a budget of half the 8 s limit.
+  // Penalty seconds t_above + I / F_safe against a budget of an eighth of the 8 s limit.
   std::vector<Metric> m = perfect();
   EXPECT_EQ(subscore(m, "force"), 1.0);
   EXPECT_EQ(item(scoreSession(m, scenario()), "force").reason, "never above 2 N");
-  m = with(with(m, "time_above_safe_s", 1.0), "force_time_above_safe_Ns", 0.0);
+  m = with(with(m, "time_above_safe_s", 0.25), "force_time_above_safe_Ns", 0.0);
   EXPECT_NEAR(subscore(m, "force"), 0.75, 1e-12);
-  // 1 s above with 2 N*s of excess at a 2 N safe force: 2 s of the 4.
-  m = with(m, "force_time_above_safe_Ns", 2.0);
+  // 0.25 s above with 0.5 N*s of excess at a 2 N safe force: 0.5 s of the 1.
+  m = with(m, "force_time_above_safe_Ns", 0.5);
   EXPECT_NEAR(subscore(m, "force"), 0.5, 1e-12);
   // The budget used up, and beyond: 0.
-  m = with(m, "time_above_safe_s", 3.0);
+  m = with(m, "time_above_safe_s", 0.75);
   EXPECT_NEAR(subscore(m, "force"), 0.0, 1e-12);
   m = with(m, "time_above_safe_s", 10.0);
   EXPECT_EQ(subscore(m, "force"), 0.0);
@@ -162,8 +162,8 @@ TEST(ScoringTest, TissueAtItsBreakpoints) {
 std::vector<Metric> flawed(double progress) {
   std::vector<Metric> m = perfect();
   m = with(m, "task_progress", progress);
-  m = with(m, "time_above_safe_s", 0.5);
-  m = with(m, "force_time_above_safe_Ns", 0.2);
+  m = with(m, "time_above_safe_s", 0.125);
+  m = with(m, "force_time_above_safe_Ns", 0.05);
   m = with(m, "completion_time_s", 10.0);
   m = with(m, "economy_of_motion", 0.7);
   m = with(m, "rms_jerk_mmps3", 4000.0);
@@ -211,7 +211,7 @@ TEST(ScoringTest, HalfTheTaskEarnsHalfOfTheOtherItems) {
   }
   EXPECT_NEAR(whole.total, 40.0 + 21.25 + 7.5 + 7.0 + 5.0 / 1.4 + 7.5, 1e-9);
   EXPECT_EQ(item(half, "force").reason,
-            "0.5 s above 2 N, 0.2 N*s over it (peak 1.2 N) (x 0.5: 50% of the task done)");
+            "0.125 s above 2 N, 0.05 N*s over it (peak 1.2 N) (x 0.5: 50% of the task done)");
   EXPECT_EQ(item(half, "completion").reason, "retracted 10 of 20 mm");
   EXPECT_EQ(item(half, "completion").factor, 1.0);
 }
@@ -405,8 +405,8 @@ TEST(ScoringTest, ContactThatIsNotTheTaskScoresZero) {
 
 // The scenario's task done to `fraction` at its target, steadily: a pull or press of that
 // part of the distance, or a twist of that part of the angle, at constant speed over 1 s
-// (1000 ticks), let go at the end, against a constant 3 N of tissue force (1 N over the safe
-// force for the whole second).
+// (1000 ticks), let go at the end, against 1.5 N of tissue force but for 0.2 s in the middle
+// at 3 N (1 N over the safe force).
 std::vector<ServoSample> taskDone(const ScenarioTask& task, double fraction) {
   const bool probe = task.kind == TaskKind::Probe;
   const ToolState holding = probe ? ToolState::Probing : ToolState::Grasping;
@@ -432,39 +432,44 @@ std::vector<ServoSample> taskDone(const ScenarioTask& task, double fraction) {
       sample.orientation[2] = q.y();
       sample.orientation[3] = q.z();
     }
-    for (int i = 0; i < 3; ++i) sample.simForce_mN[i] = -3000.0 * task.direction[i];
+    const double force_mN = k >= 400 && k < 600 ? 3000.0 : 1500.0;
+    for (int i = 0; i < 3; ++i) sample.simForce_mN[i] = -force_mN * task.direction[i];
     out.push_back(sample);
   }
   return out;
 }
 
 TEST(ScoringTest, HalfATaskEarnsHalfOfTheOtherItemsForEveryScenarioKind) {
-  // Done cleanly (economy, time, smoothness and tissue 1) but 1 s above the safe force with
-  // 1 N*s over it: a penalty of 1 + 1 / 2 = 1.5 s of a budget of half the time limit, so force
-  // 1 - 1.5 / 4 = 0.625 for the liver's and sphere's 8 s, 1 - 1.5 / 3 = 0.5 for the kidney's
-  // 6 s. Half the task: completion grades the half, and every other item earns half its points.
-  //   liver and sphere: 40 * 0.5 + 0.5 * (25 * 0.625 + 10 + 10 + 5 + 10) = 45.3125
-  //   kidney:           35 * 0.5 + 0.5 * (30 * 0.5 + 10 + 10 + 5 + 10)   = 42.5
-  // The task done in full scores as it did before: 90.625 and 85.
+  // Done cleanly (economy, time, smoothness and tissue 1) but 0.2 s above the safe force with
+  // 0.2 N*s over it: a penalty of 0.2 + 0.2 / 2 = 0.3 s of a budget of an eighth of the time
+  // limit, so force 1 - 0.3 / 1 = 0.7 for the liver's and sphere's 8 s, 1 - 0.3 / 0.75 = 0.6 for
+  // the kidney's 6 s. Half the task: completion grades the half, and every other item earns
+  // half its points.
+  //   liver and sphere: 40 * 0.5 + 0.5 * (25 * 0.7 + 10 + 10 + 5 + 10) = 46.25
+  //   kidney:           35 * 0.5 + 0.5 * (30 * 0.6 + 10 + 10 + 5 + 10) = 44
+  // The task done in full scores as it did before: 92.5 and 88.
   std::set<TaskKind> kinds;
   for (const std::string& name : builtInScenarioNames()) {
     const Scenario scenario = resolveScenario(name);
     kinds.insert(scenario.task.kind);
-    const double force = 1.0 - 1.5 / (0.5 * scenario.timeLimit_s);
+    const double force = 1.0 - 0.3 / (0.125 * scenario.timeLimit_s);
     const bool kidney = scenario.timeLimit_s == 6.0;
-    EXPECT_NEAR(force, kidney ? 0.5 : 0.625, 1e-12) << name;
+    EXPECT_NEAR(force, kidney ? 0.6 : 0.7, 1e-12) << name;
+    // The metrics integrate the force between samples, so a step from 1.5 to 3 N may count a
+    // part of one 1 ms tick more or less: 1e-3 of the force subscore, 0.05 points.
+    const double pointTolerance = 0.05, forceTolerance = 1e-3;
     const Recorded half = recordAndScore(taskDone(scenario.task, 0.5), scenario);
     const Recorded whole = recordAndScore(taskDone(scenario.task, 1.0), scenario);
     EXPECT_NEAR(half.score.completion, 0.5, 1e-9) << name;
-    EXPECT_NEAR(half.score.total, kidney ? 42.5 : 45.3125, 1e-6) << name;
+    EXPECT_NEAR(half.score.total, kidney ? 44.0 : 46.25, pointTolerance) << name;
     EXPECT_NEAR(half.stored, half.score.total, 1e-12) << name;
     EXPECT_EQ(whole.score.completion, 1.0) << name;
-    EXPECT_NEAR(whole.score.total, kidney ? 85.0 : 90.625, 1e-6) << name;
+    EXPECT_NEAR(whole.score.total, kidney ? 88.0 : 92.5, pointTolerance) << name;
     for (std::size_t k = 0; k < half.score.items.size(); ++k) {
       const ScoreItem& h = half.score.items[k];
       const ScoreItem& w = whole.score.items[k];
       const double subscore = h.name == "completion" ? 0.5 : h.name == "force" ? force : 1.0;
-      EXPECT_NEAR(h.subscore, subscore, 1e-6) << name << " " << h.name;
+      EXPECT_NEAR(h.subscore, subscore, forceTolerance) << name << " " << h.name;
       EXPECT_NEAR(h.points, 0.5 * w.points, 1e-6) << name << " " << h.name;
       EXPECT_EQ(w.factor, 1.0) << name << " " << h.name;
       EXPECT_EQ(w.points, w.rawPoints) << name << " " << h.name;
@@ -478,10 +483,10 @@ TEST(ScoringTest, HalfATaskEarnsHalfOfTheOtherItemsForEveryScenarioKind) {
     const nlohmann::json& stored = half.breakdown.at("items")[1];
     EXPECT_EQ(stored.at("name"), "force");
     EXPECT_NEAR(stored.at("raw_points").get<double>(),
-                100.0 * item(half.score, "force").weight * force, 1e-6);
+                100.0 * item(half.score, "force").weight * force, pointTolerance);
     EXPECT_NEAR(stored.at("completion_factor").get<double>(), 0.5, 1e-9);
     EXPECT_NEAR(stored.at("points").get<double>(), 50.0 * item(half.score, "force").weight * force,
-                1e-6);
+                pointTolerance);
   }
   EXPECT_EQ(kinds, (std::set<TaskKind>{TaskKind::Retract, TaskKind::Twist, TaskKind::Probe}));
 }

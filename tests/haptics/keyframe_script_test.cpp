@@ -60,6 +60,29 @@ TEST(KeyframeScript, AtOneKilohertzTheMotionIsSmooth) {
   EXPECT_NEAR(largestStep, 0.17, 1e-9);
 }
 
+TEST(KeyframeScript, AnEasedMoveFollowsTheMinimumJerkProfile) {
+  // 20 mm up in 1 s: at rest at both ends, 10 mm at the middle (the profile's symmetry), peak
+  // speed 1.875 x the mean (15/8), and the landing exact. An eased twist alike.
+  const Trajectory t = parseKeyframeScript(R"({"start": {"position_mm": [0, 0, 0]}, "steps": [
+      {"move_mm": [0, 0, 20], "over_s": 1.0, "ease": true},
+      {"twist_deg": 90, "over_s": 1.0, "ease": true}]})",
+                                           "eased.json");
+  auto z = [&](double time) { return t.sample(time).pose.position.z(); };
+  EXPECT_NEAR(z(0.5), 10.0, 1e-9);
+  EXPECT_NEAR(z(1.0), 20.0, 1e-12);
+  EXPECT_LT(z(0.01) / 0.01, 0.1);  // mm/s over the first 10 ms: 20 mm/s on a linear move
+  EXPECT_LT((z(1.0) - z(0.99)) / 0.01, 0.1);
+  double peak = 0.0;
+  for (int k = 1; k <= 1000; ++k) peak = std::max(peak, (z(k * 1e-3) - z((k - 1) * 1e-3)) / 1e-3);
+  EXPECT_NEAR(peak, 1.875 * 20.0, 0.5);
+  EXPECT_NEAR(angleAboutZ(t.sample(1.5).pose.orientation), M_PI / 4, 1e-9);
+  EXPECT_NEAR(angleAboutZ(t.sample(2.0).pose.orientation), M_PI / 2, 1e-12);
+  EXPECT_LT(angleAboutZ(t.sample(1.01).pose.orientation), 1e-3);
+  EXPECT_THROW(parseKeyframeScript(R"({"steps": [{"move_mm": [0, 0, 1], "over_s": 1, "ease": 1}]})",
+                                   "bad.json"),
+               LoadError);
+}
+
 TEST(KeyframeScript, ATwistBeyondHalfATurnGoesTheScriptedWay) {
   // 270 degrees in 0.3 s, 30 degrees every 1/30 s: a single slerp would take the short way,
   // -90 degrees.

@@ -150,6 +150,11 @@ class Grasp {
   Pose fingerPose(const Pose& tip) const noexcept;
   const Pose& graspPose() const noexcept { return m_graspPose; }
   double springConstant() const noexcept { return m_lattice.springConstant; }
+  // The tissue's strain at the grip [1]: the mean |l - l0| / l0 of the springs within reach of
+  // the grasp point (both ends, at rest: twice the jaw radius, or r0), weighted by rest
+  // length. A mean over a ball of the instrument's size rather than the largest spring's: at
+  // a bonded jaw's edge the finest spring's strain grows without bound as cells shrink.
+  double gripStrain() const noexcept;
 
  private:
   Pose placeFinger(const Pose& tip) noexcept;  // op node target and anchors
@@ -163,7 +168,8 @@ class Grasp {
   std::unique_ptr<LatticeSolver> m_solver;
   FingerCoupling m_coupling;
   SurfaceBond m_gripBond, m_supportBond;
-  Pose m_graspPose;                                                         // (p0, q0)
+  std::vector<int> m_strainSprings;  // lattice springs that gripStrain() averages
+  Pose m_graspPose;                  // (p0, q0)
   Eigen::Quaterniond m_fingerOrientation = Eigen::Quaterniond::Identity();  // at the last step
   Eigen::Vector3d m_tipStart = Eigen::Vector3d::Zero();
   int m_relaxedTicks = 0;

@@ -69,7 +69,7 @@ struct ServoSample {
   float period_us = 0.0f;          // since the previous tick started
   float busy_us = 0.0f;            // this tick's own work
   std::uint64_t graspId = 0;       // which lattice; 0: none
-  double maxStrain = 0.0;          // the lattice's largest spring strain |l - l0| / l0
+  double maxStrain = 0.0;          // the tissue's strain at the grip (core::Grasp::gripStrain)
 };
 
 }  // namespace palpa::core

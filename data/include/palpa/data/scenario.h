@@ -27,11 +27,13 @@ struct ScenarioTask {
 //    "task": {"kind": "retract", "target_mm": [x, y, z], "direction": [0, 0, 1],
 //             "distance_mm": 20, "tolerance_mm": 10},
 //    "limits": {"safe_force_N": 2.0, "time_s": 8},
-//    "script": "../scripts/liver_pull_twist.json",
+//    "script": "../scripts/liver_retract.json",
+//    "rough_script": "../scripts/liver_retract_rough.json",
 //    "weights": {"completion": 40, "force": 25, "time": 10, "economy": 10,
 //                "smoothness": 5, "tissue": 10}}
-// `script` (relative to the file) is the scripted run that `palpa score` plays when it is
-// given no input of its own. Weights are normalised to sum to 1.
+// `script` (relative to the file) is a careful run, which `palpa score` plays when it is given
+// no input of its own; `rough_script` a rough one (fast, overshooting, over the safe force),
+// `palpa score --rough`. Weights are normalised to sum to 1.
 struct Scenario {
   std::string name;
   std::string description;
@@ -39,7 +41,8 @@ struct Scenario {
   ScenarioTask task;
   double safeForce_mN = 2000.0;
   double timeLimit_s = 10.0;
-  std::string scriptPath;  // absolute, or empty
+  std::string scriptPath;       // absolute, or empty
+  std::string roughScriptPath;  // absolute, or empty
   std::map<std::string, double> weights;
   std::string sourcePath;  // the file it came from
 };
