@@ -25,6 +25,7 @@ using nlohmann::json;
 struct ServoCheckOptions {
   double seconds = 5.0;
   std::string organ = "sphere";
+  core::GraspModel model = core::GraspModel::Tissue;
   MeshSourceOptions source;
   std::string script;
   std::string device = "premium";
@@ -98,7 +99,7 @@ int runServoCheck(const ServoCheckOptions& o) {
   haptics::ToolSettings tools;
   tools.mode = o.tool;
   tools.buildBeside = !o.inlineBuild;
-  organs::applyMaterial(organ.entry, tools.grasp);
+  organs::applyMaterial(organ.entry, tools.grasp, o.model);
   haptics::ServoSettings servo;
   // The device's workspace centred on the organ, as a trainer's set-up places it.
   servo.deviceOrigin_mm =
@@ -185,6 +186,13 @@ Action addServoCheckCommand(CLI::App& app) {
   cmd->add_option("--seconds", o->seconds, "how long to run")
       ->capture_default_str()
       ->check(CLI::Range(0.1, 3600.0));
+  cmd->add_option("--model", o->model,
+                  "tissue (the default) or paper: the grasp model the loop steps")
+      ->transform(CLI::CheckedTransformer(
+          std::map<std::string, core::GraspModel>{{"tissue", core::GraspModel::Tissue},
+                                                  {"paper", core::GraspModel::Paper}},
+          CLI::ignore_case))
+      ->default_str("tissue");
   cmd->add_option("--organ", o->organ, "an organ of the catalog or a mesh file")
       ->capture_default_str();
   addMeshSourceOptions(cmd, o->source);

@@ -113,7 +113,8 @@ haptics::ToolSettings sessionTools(const data::Scenario* scenario, const organs:
                    ? haptics::ToolMode::Probe
                    : haptics::ToolMode::Grasp;
   tools.buildBeside = buildBeside;
-  organs::applyMaterial(organ, tools.grasp);
+  organs::applyMaterial(organ, tools.grasp,
+                        scenario != nullptr ? scenario->model : core::GraspModel::Tissue);
   return tools;
 }
 

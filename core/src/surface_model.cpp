@@ -172,8 +172,8 @@ void SurfaceModel::gather(int cell, CellCorners& out) const noexcept {
     if (!m_chordNode.empty() && m_chordNode[node]) {
       // Where level 0 meets a coarser level the neighbours' spacing changes, and the coarser
       // cells are trilinear: the cell's own edges make its faces there bilinear, as theirs
-      // are, so the surface has no crease at the interface. Each in-face edge is shared, so
-      // the cells either side agree.
+      // are, so the two sides meet on the same face. Each in-face edge is shared, so the
+      // cells either side agree.
       out.r[c] = out.p[c | 1] - out.p[c & ~1];
       out.s[c] = out.p[c | 2] - out.p[c & ~2];
       out.t[c] = out.p[c | 4] - out.p[c & ~4];

@@ -20,8 +20,8 @@ using nlohmann::json;
 // The rubric's items, in the order the score lists them.
 const std::set<std::string> kWeightNames = {"completion", "force",      "time",
                                             "economy",    "smoothness", "tissue"};
-const std::set<std::string> kTopFields = {"name",   "description", "organ",        "task",
-                                          "limits", "script",      "rough_script", "weights"};
+const std::set<std::string> kTopFields = {"name",   "description",  "organ",   "task", "limits",
+                                          "script", "rough_script", "weights", "model"};
 const std::set<std::string> kTaskFields = {"kind",        "target_mm", "direction",
                                            "distance_mm", "angle_deg", "tolerance_mm"};
 const std::set<std::string> kLimitFields = {"safe_force_N", "time_s"};
@@ -210,6 +210,11 @@ Scenario parseScenario(const std::string& text, const std::string& path) {
   if (doc.contains("script")) s.scriptPath = scriptField("script");
   if (doc.contains("rough_script")) s.roughScriptPath = scriptField("rough_script");
   if (doc.contains("weights")) s.weights = parseWeights(doc.at("weights"), r);
+  if (doc.contains("model")) {
+    const std::string model = r.string(doc, "", "model");
+    if (model != "tissue" && model != "paper") r.fail("'model' must be \"tissue\" or \"paper\"");
+    s.model = model == "paper" ? core::GraspModel::Paper : core::GraspModel::Tissue;
+  }
   return s;
 }
 
@@ -242,6 +247,7 @@ std::string scenarioJson(const Scenario& scenario) {
   if (!scenario.scriptPath.empty()) doc["script"] = scenario.scriptPath;
   if (!scenario.roughScriptPath.empty()) doc["rough_script"] = scenario.roughScriptPath;
   if (!scenario.weights.empty()) doc["weights"] = scenario.weights;
+  doc["model"] = scenario.model == core::GraspModel::Paper ? "paper" : "tissue";
   return doc.dump();
 }
 

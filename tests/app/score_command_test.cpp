@@ -149,7 +149,14 @@ TEST_F(ScoreCommand, ReplayReproducesTheRecordedForcesExactly) {
 
 TEST_F(ScoreCommand, KillNineLosesAtMostTheLastQuarterSecond) {
   const std::string db = path("k.db");
-  // 6 s of holding a grasp on the sphere, paced at wall-clock 1 kHz.
+  // 6 s of holding a grasp on the sphere, paced at wall-clock 1 kHz. The scenario runs the
+  // paper's model, cheap enough to keep 1 kHz under ASan: this checks the recorder.
+  std::ifstream builtIn(std::string(PALPA_SOURCE_DIR) + "/data/scenarios/sphere_retract.json");
+  json scenarioDoc = json::parse(builtIn);
+  scenarioDoc["model"] = "paper";
+  scenarioDoc.erase("script");
+  scenarioDoc.erase("rough_script");
+  const std::string scenarioFile = write("sphere_retract_paper.json", scenarioDoc.dump());
   const std::string script = write("hold.json", R"({"start": {"position_mm": [0, 0, 60]},
     "steps": [{"grasp_at_mm": [0, 0, 46], "approach_s": 0.2}, {"move_mm": [0, 0, 10],
     "over_s": 1.0}, {"hold_s": 5.0}, {"release": true}]})");
@@ -160,8 +167,8 @@ TEST_F(ScoreCommand, KillNineLosesAtMostTheLastQuarterSecond) {
   if (child == 0) {
     dup2(out[1], STDOUT_FILENO);
     close(out[0]);
-    execl(PALPA_BINARY, PALPA_BINARY, "score", "--scenario", "sphere_retract", "--trainee", "carol",
-          "--realtime", "--script", script.c_str(), "--db", db.c_str(),
+    execl(PALPA_BINARY, PALPA_BINARY, "score", "--scenario", scenarioFile.c_str(), "--trainee",
+          "carol", "--realtime", "--script", script.c_str(), "--db", db.c_str(),
           static_cast<char*>(nullptr));
     _exit(127);
   }

@@ -15,7 +15,10 @@ using nlohmann::json;
 using ServoCheckCommand = CommandTest;
 
 TEST_F(ServoCheckCommand, ReportsRatePeriodsAndEverySample) {
-  const Result r = run("servo-check --seconds 0.6 --render --json " + path("servo.json"));
+  // The paper's model, which steps in tens of microseconds: this checks the loop, its
+  // recording and its report, and must keep 1 kHz under ASan too.
+  const Result r =
+      run("servo-check --seconds 0.6 --render --model paper --json " + path("servo.json"));
   ASSERT_EQ(r.exitCode, 0) << r.output;
   EXPECT_NE(r.output.find("period [us]: p50"), std::string::npos) << r.output;
   const json doc = readJson(path("servo.json"));

@@ -94,7 +94,25 @@ TEST(ScenarioTest, OptionalFieldsTakeTheirDefaults) {
   EXPECT_EQ(s.task.tolerance_mm, 10.0);
   EXPECT_TRUE(s.description.empty());
   EXPECT_TRUE(s.scriptPath.empty());
+  EXPECT_TRUE(s.roughScriptPath.empty());
   EXPECT_TRUE(s.weights.empty());
+  EXPECT_EQ(s.model, core::GraspModel::Tissue);
+}
+
+TEST(ScenarioTest, TheModelIsTissueOrPaperAndKeptInTheSnapshot) {
+  const std::string base = R"({"name": "t", "organ": "liver",
+      "task": {"kind": "twist", "target_mm": [0, 0, 0], "angle_deg": 30},
+      "limits": {"safe_force_N": 2, "time_s": 8}, "model": )";
+  const Scenario paper = parseScenario(base + R"("paper"})", "t.json");
+  EXPECT_EQ(paper.model, core::GraspModel::Paper);
+  EXPECT_EQ(parseScenario(scenarioJson(paper), "snapshot.json").model, core::GraspModel::Paper);
+  EXPECT_EQ(parseScenario(base + R"("tissue"})", "t.json").model, core::GraspModel::Tissue);
+  try {
+    parseScenario(base + R"("fem"})", "t.json");
+    FAIL() << "an unknown model was accepted";
+  } catch (const LoadError& e) {
+    EXPECT_NE(std::string(e.what()).find("model"), std::string::npos) << e.what();
+  }
 }
 
 TEST(ScenarioTest, RoundTripsThroughItsJson) {
@@ -205,6 +223,8 @@ TEST(ScenarioTest, AllBuiltInScenariosLoad) {
         << s.organ;
     ASSERT_FALSE(s.scriptPath.empty());
     EXPECT_NO_THROW(haptics::loadKeyframeScript(s.scriptPath));
+    ASSERT_FALSE(s.roughScriptPath.empty());
+    EXPECT_NO_THROW(haptics::loadKeyframeScript(s.roughScriptPath));
     EXPECT_FALSE(s.weights.empty());
     // The same file by path.
     EXPECT_EQ(resolveScenario(s.sourcePath).name, name);

@@ -5,6 +5,8 @@
 #include <string>
 #include <vector>
 
+#include "palpa/core/grasp.h"
+
 namespace palpa::data {
 
 enum class TaskKind {
@@ -33,7 +35,9 @@ struct ScenarioTask {
 //                "smoothness": 5, "tissue": 10}}
 // `script` (relative to the file) is a careful run, which `palpa score` plays when it is given
 // no input of its own; `rough_script` a rough one (fast, overshooting, over the safe force),
-// `palpa score --rough`. Weights are normalised to sum to 1.
+// `palpa score --rough`. Weights are normalised to sum to 1. `"model": "paper"` runs the
+// scenario on the paper's method instead of the tissue model (the default); it is part of the
+// session's snapshot, so replays and rescoring use the model the session ran.
 struct Scenario {
   std::string name;
   std::string description;
@@ -43,6 +47,7 @@ struct Scenario {
   double timeLimit_s = 10.0;
   std::string scriptPath;       // absolute, or empty
   std::string roughScriptPath;  // absolute, or empty
+  core::GraspModel model = core::GraspModel::Tissue;
   std::map<std::string, double> weights;
   std::string sourcePath;  // the file it came from
 };
