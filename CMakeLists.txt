@@ -16,8 +16,17 @@ option(PALPA_SANITIZE "Build with AddressSanitizer and UBSan" OFF)
 option(PALPA_TSAN "Build with ThreadSanitizer" OFF)
 option(PALPA_BUILD_TESTS "Build tests and benchmarks" ON)
 option(PALPA_FUZZ "Build the libFuzzer targets in tests/fuzz (needs clang)" OFF)
+# A station's build runs on the machine it was built on: -march=native lets the spring law's
+# passes use the widest vectors the CPU has. Every target takes the same flag, as Eigen's
+# objects must agree on alignment. OFF for a binary that must run on any x86-64.
+option(PALPA_NATIVE "Tune for the building machine's CPU (-march=native)" ON)
 
 add_compile_options(-Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor)
+if(PALPA_NATIVE)
+  # Without AVX-512: GCC 12's AVX-512 intrinsics trip -Wmaybe-uninitialized inside Eigen's
+  # reductions (a false positive), and 256-bit vectors already hold four springs.
+  add_compile_options(-march=native -mno-avx512f)
+endif()
 if(PALPA_WERROR)
   add_compile_options(-Werror)
 endif()

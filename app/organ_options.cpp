@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <filesystem>
+#include <map>
 
 #include "palpa/core/load_error.h"
 
@@ -34,6 +35,17 @@ void addMeshSourceOptions(CLI::App* cmd, MeshSourceOptions& o) {
       ->excludes(units)
       ->excludes(scale);
   units->excludes(scale);
+}
+
+void addModelOption(CLI::App* cmd, core::GraspModel& model) {
+  cmd->add_option("--model", model,
+                  "tissue: the corrected model (jaws, graded lattice to the support, log springs, "
+                  "tissue's nu); paper: the paper's method as published")
+      ->transform(CLI::CheckedTransformer(
+          std::map<std::string, core::GraspModel>{{"tissue", core::GraspModel::Tissue},
+                                                  {"paper", core::GraspModel::Paper}},
+          CLI::ignore_case))
+      ->default_str("tissue");
 }
 
 ResolvedOrgan resolveOrgan(const std::string& nameOrFile, const MeshSourceOptions& source,

@@ -3,6 +3,7 @@
 #include <CLI/CLI.hpp>
 #include <string>
 
+#include "palpa/core/grasp.h"
 #include "palpa/organs/organ_catalog.h"
 
 namespace palpa::app {
@@ -15,6 +16,9 @@ struct MeshSourceOptions {
   organs::MeshScaling scaling() const;
 };
 void addMeshSourceOptions(CLI::App* cmd, MeshSourceOptions& options);
+
+// --model tissue|paper: the corrected model (the default) or the paper's as published.
+void addModelOption(CLI::App* cmd, core::GraspModel& model);
 
 // An organ by catalog name, or a mesh file with the default material.
 struct ResolvedOrgan {

@@ -186,13 +186,7 @@ Action addServoCheckCommand(CLI::App& app) {
   cmd->add_option("--seconds", o->seconds, "how long to run")
       ->capture_default_str()
       ->check(CLI::Range(0.1, 3600.0));
-  cmd->add_option("--model", o->model,
-                  "tissue (the default) or paper: the grasp model the loop steps")
-      ->transform(CLI::CheckedTransformer(
-          std::map<std::string, core::GraspModel>{{"tissue", core::GraspModel::Tissue},
-                                                  {"paper", core::GraspModel::Paper}},
-          CLI::ignore_case))
-      ->default_str("tissue");
+  addModelOption(cmd, o->model);
   cmd->add_option("--organ", o->organ, "an organ of the catalog or a mesh file")
       ->capture_default_str();
   addMeshSourceOptions(cmd, o->source);

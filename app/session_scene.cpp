@@ -17,6 +17,10 @@ void applyOrganSnapshot(const std::string& organJson, organs::OrganEntry& entry)
   entry.alpha = snapshot.value("alpha", entry.alpha);
   entry.cellSize_mm = snapshot.value("cell_size_mm", entry.cellSize_mm);
   entry.regionCells = snapshot.value("region_cells", entry.regionCells);
+  // A session recorded before the field existed ran the far field at cell_size_mm.
+  entry.farCellSize_mm = snapshot.contains("far_cell_size_mm")
+                             ? std::optional<double>(snapshot["far_cell_size_mm"].get<double>())
+                             : std::nullopt;
 }
 
 SessionScene loadSessionScene(data::SessionStore& store, const std::string& dbPath,

@@ -385,14 +385,7 @@ Action addSimulateCommand(CLI::App& app) {
                                                    {"plastic", core::ReleaseMode::Plastic}},
           CLI::ignore_case))
       ->default_str("elastic");
-  cmd->add_option("--model", o->model,
-                  "tissue: the corrected model (jaws, graded lattice to the support, log springs, "
-                  "tissue's nu); paper: the paper's method as published")
-      ->transform(CLI::CheckedTransformer(
-          std::map<std::string, core::GraspModel>{{"tissue", core::GraspModel::Tissue},
-                                                  {"paper", core::GraspModel::Paper}},
-          CLI::ignore_case))
-      ->default_str("tissue");
+  addModelOption(cmd, o->model);
   cmd->add_option("--grip", o->grasp.grip, "how the tool holds the tissue")
       ->transform(CLI::CheckedTransformer(
           std::map<std::string, core::GripMode>{{"jaw", core::GripMode::Jaw},

@@ -25,4 +25,6 @@ target_include_directories(palpa_core PUBLIC include)
 target_link_libraries(palpa_core PUBLIC Eigen3::Eigen Threads::Threads)
 # The lattice kernels are the 1 kHz path: let the compiler unroll and vectorise them, and
 # inline sqrt (nothing in core reads errno).
-target_compile_options(palpa_core PRIVATE -O3 -fno-math-errno)
+# -fno-trapping-math: the spring law's selects may evaluate both sides (no code here relies
+# on floating-point traps), which lets its loop vectorise.
+target_compile_options(palpa_core PRIVATE -O3 -fno-math-errno -fno-trapping-math)

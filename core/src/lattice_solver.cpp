@@ -23,6 +23,54 @@ std::array<const double*, 8> cornersOf(const Eigen::Matrix3Xd& x,
   return out;
 }
 
+// The spring law per spring, on contiguous arrays (structure of arrays) with no branch or
+// call, so that it vectorises; the pointers are parameters because GCC honours restrict only
+// there. From d = x_j - x_i: l = |d|, n = d / l, the tension f(l), and for the stiffness
+// product kt = max(0, f / l) and ka - kt with ka = f'(l): the block kt I + (ka - kt) n n^T
+// for the relative motion stays positive semidefinite under compression.
+void hookeSprings(int springs, const double* __restrict dx, const double* __restrict dy,
+                  const double* __restrict dz, const double* __restrict stiffness,
+                  const double* __restrict rest, double* __restrict nx, double* __restrict ny,
+                  double* __restrict nz, double* __restrict tension, double* __restrict kt,
+                  double* __restrict kc) noexcept {
+  for (int s = 0; s < springs; ++s) {
+    const double length = std::sqrt(dx[s] * dx[s] + dy[s] * dy[s] + dz[s] * dz[s]);
+    const double inverse = 1.0 / (length > 1e-12 ? length : 1e-12);
+    const double t = stiffness[s] * (length - rest[s]);
+    nx[s] = dx[s] * inverse;
+    ny[s] = dy[s] * inverse;
+    nz[s] = dz[s] * inverse;
+    tension[s] = t;
+    kt[s] = (t > 0.0 ? t : 0.0) * inverse;
+    kc[s] = stiffness[s] - kt[s];
+  }
+}
+
+// Logarithmic springs by stretchLog's series, whatever the stretch; y is kept so that the
+// springs outside the series' range can be redone.
+void logSprings(int springs, const double* __restrict dx, const double* __restrict dy,
+                const double* __restrict dz, const double* __restrict stiffness,
+                const double* __restrict rest, const double* __restrict inverseRest,
+                double* __restrict nx, double* __restrict ny, double* __restrict nz,
+                double* __restrict tension, double* __restrict kt, double* __restrict kc,
+                double* __restrict stretchY) noexcept {
+  for (int s = 0; s < springs; ++s) {
+    const double length = std::sqrt(dx[s] * dx[s] + dy[s] * dy[s] + dz[s] * dz[s]);
+    const double inverse = 1.0 / (length > 1e-12 ? length : 1e-12);
+    const double ratio = length * inverseRest[s];
+    const double y = (ratio - 1.0) / (ratio + 1.0);
+    const double kl0 = stiffness[s] * rest[s];
+    const double t = kl0 * stretchLogSeries(y);
+    nx[s] = dx[s] * inverse;
+    ny[s] = dy[s] * inverse;
+    nz[s] = dz[s] * inverse;
+    tension[s] = t;
+    kt[s] = (t > 0.0 ? t : 0.0) * inverse;
+    kc[s] = kl0 * inverse - kt[s];
+    stretchY[s] = y;
+  }
+}
+
 }  // namespace
 
 LatticeSolver::LatticeSolver(const Lattice& lattice, const SolverSettings& settings)
@@ -33,9 +81,10 @@ LatticeSolver::LatticeSolver(const Lattice& lattice, const SolverSettings& setti
   m_springJ.resize(springs);
   m_stiffness.resize(springs);
   m_restLength.resize(springs);
-  m_transverse.assign(springs, 0.0);
   m_law = lattice.springLaw;
-  m_dir.setZero(3, springs);
+  for (std::vector<double>* a : {&m_dx, &m_dy, &m_dz, &m_nx, &m_ny, &m_nz, &m_tension,
+                                 &m_transverse, &m_axialExcess, &m_stretchY})
+    a->assign(springs, 0.0);
   // Springs grouped by their first node, so that the hot loops keep that node's sums in
   // registers instead of chaining loads and stores through memory.
   std::vector<int> order(springs);
@@ -52,7 +101,6 @@ LatticeSolver::LatticeSolver(const Lattice& lattice, const SolverSettings& setti
     ++m_ownerOffsets[spring.i + 1];
   }
   for (int node = 0; node < nodes; ++node) m_ownerOffsets[node + 1] += m_ownerOffsets[node];
-  m_axial = m_stiffness;
   m_inverseRest.resize(springs);
   for (int s = 0; s < springs; ++s) m_inverseRest[s] = 1.0 / m_restLength[s];
   m_nodeSpringOffsets.assign(nodes + 1, 0);
@@ -213,44 +261,68 @@ void LatticeSolver::placeConstrained() noexcept {
   prolongate(m_x);
 }
 
+void LatticeSolver::springLawPass(int springs) noexcept {
+  if (m_law == SpringLaw::Hooke) {
+    hookeSprings(springs, m_dx.data(), m_dy.data(), m_dz.data(), m_stiffness.data(),
+                 m_restLength.data(), m_nx.data(), m_ny.data(), m_nz.data(), m_tension.data(),
+                 m_transverse.data(), m_axialExcess.data());
+  } else {
+    logSprings(springs, m_dx.data(), m_dy.data(), m_dz.data(), m_stiffness.data(),
+               m_restLength.data(), m_inverseRest.data(), m_nx.data(), m_ny.data(), m_nz.data(),
+               m_tension.data(), m_transverse.data(), m_axialExcess.data(), m_stretchY.data());
+  }
+}
+
+void LatticeSolver::springLawFixUp(int springs) noexcept {
+  for (int s = 0; s < springs; ++s) {
+    if (std::abs(m_stretchY[s]) <= kStretchSeriesBound) continue;
+    const double length = std::sqrt(m_dx[s] * m_dx[s] + m_dy[s] * m_dy[s] + m_dz[s] * m_dz[s]);
+    const double inverse = length > 1e-12 ? 1.0 / length : 0.0;
+    const SpringResponse response =
+        springResponse(m_law, m_stiffness[s], m_restLength[s], m_inverseRest[s], length, inverse);
+    m_nx[s] = inverse > 0.0 ? m_dx[s] * inverse : 1.0;
+    m_ny[s] = m_dy[s] * inverse;
+    m_nz[s] = m_dz[s] * inverse;
+    m_tension[s] = response.tension;
+    const double transverse = response.tension > 0.0 ? response.tension * inverse : 0.0;
+    m_transverse[s] = transverse;
+    m_axialExcess[s] = response.axial - transverse;
+  }
+}
+
 void LatticeSolver::computeForces() noexcept {
   m_f.setZero();
   const int nodes = nodeCount();
-  // Raw restrict pointers: the stores into f and the spring arrays cannot alias the positions,
-  // so the compiler keeps them in registers and overlaps springs (2x on the liver).
+  const int springs = static_cast<int>(m_springJ.size());
+  // Three passes over the springs: gather x_j - x_i, evaluate the spring law on contiguous
+  // arrays (no branch, no call: it vectorises, and the square root and the divisions run
+  // several springs at a time), then scatter. Raw restrict pointers: no store aliases a load.
   const double* __restrict x = m_x.data();
   double* __restrict f = m_f.data();
-  double* __restrict dir = m_dir.data();
-  double* __restrict axial = m_axial.data();
-  double* __restrict transverse = m_transverse.data();
+  const int* __restrict springI = m_springI.data();
   const int* __restrict springJ = m_springJ.data();
-  const double* __restrict stiffness = m_stiffness.data();
-  const double* __restrict rest = m_restLength.data();
-  const double* __restrict inverseRest = m_inverseRest.data();
+  double* __restrict dx = m_dx.data();
+  double* __restrict dy = m_dy.data();
+  double* __restrict dz = m_dz.data();
+  for (int s = 0; s < springs; ++s) {
+    const int i = 3 * springI[s], j = 3 * springJ[s];
+    dx[s] = x[j] - x[i];
+    dy[s] = x[j + 1] - x[i + 1];
+    dz[s] = x[j + 2] - x[i + 2];
+  }
+  springLawPass(springs);
+  if (m_law == SpringLaw::Logarithmic) springLawFixUp(springs);
+  const double* __restrict nx = m_nx.data();
+  const double* __restrict ny = m_ny.data();
+  const double* __restrict nz = m_nz.data();
+  const double* __restrict tension = m_tension.data();
   const int* __restrict owner = m_ownerOffsets.data();
-  const SpringLaw law = m_law;
   for (int i = 0; i < nodes; ++i) {
-    const double xi = x[3 * i], yi = x[3 * i + 1], zi = x[3 * i + 2];
     double fx = 0.0, fy = 0.0, fz = 0.0;
     for (int s = owner[i]; s < owner[i + 1]; ++s) {
+      // The spring pulls i toward j when stretched, and j toward i.
       const int j = 3 * springJ[s];
-      const double dx = x[j] - xi, dy = x[j + 1] - yi, dz = x[j + 2] - zi;
-      const double length = std::sqrt(dx * dx + dy * dy + dz * dz);
-      const double inverse = length > 1e-12 ? 1.0 / length : 0.0;
-      // Spring force on i: f(l) n, toward j when stretched. Stiffness block for the relative
-      // motion: f'(l) n n^T + max(0, f / l) (I - n n^T); the geometric part is clamped at
-      // zero under compression so that K stays positive semidefinite.
-      const double nx = inverse > 0.0 ? dx * inverse : 1.0;
-      const double ny = dy * inverse, nz = dz * inverse;
-      const SpringResponse response =
-          springResponse(law, stiffness[s], rest[s], inverseRest[s], length, inverse);
-      dir[3 * s] = nx;
-      dir[3 * s + 1] = ny;
-      dir[3 * s + 2] = nz;
-      axial[s] = response.axial;
-      transverse[s] = response.tension > 0.0 ? response.tension * inverse : 0.0;
-      const double tx = response.tension * nx, ty = response.tension * ny,
-                   tz = response.tension * nz;
+      const double tx = tension[s] * nx[s], ty = tension[s] * ny[s], tz = tension[s] * nz[s];
       fx += tx;
       fy += ty;
       fz += tz;
@@ -286,9 +358,11 @@ void LatticeSolver::applyStiffness(Eigen::Matrix3Xd& u, Eigen::Matrix3Xd& y) con
   const int nodes = nodeCount();
   const double* __restrict in = u.data();
   double* __restrict out = y.data();
-  const double* __restrict dir = m_dir.data();
-  const double* __restrict axial = m_axial.data();
+  const double* __restrict nxs = m_nx.data();
+  const double* __restrict nys = m_ny.data();
+  const double* __restrict nzs = m_nz.data();
   const double* __restrict transverse = m_transverse.data();
+  const double* __restrict axialExcess = m_axialExcess.data();
   const int* __restrict springJ = m_springJ.data();
   const int* __restrict owner = m_ownerOffsets.data();
   for (int i = 0; i < nodes; ++i) {
@@ -298,9 +372,9 @@ void LatticeSolver::applyStiffness(Eigen::Matrix3Xd& u, Eigen::Matrix3Xd& y) con
       // K_s du = kt du + (ka - kt) (n . du) n
       const int j = 3 * springJ[s];
       const double dx = ux - in[j], dy = uy - in[j + 1], dz = uz - in[j + 2];
-      const double nx = dir[3 * s], ny = dir[3 * s + 1], nz = dir[3 * s + 2];
+      const double nx = nxs[s], ny = nys[s], nz = nzs[s];
       const double kt = transverse[s];
-      const double c = (axial[s] - kt) * (nx * dx + ny * dy + nz * dz);
+      const double c = axialExcess[s] * (nx * dx + ny * dy + nz * dz);
       const double kx = kt * dx + c * nx, ky = kt * dy + c * ny, kz = kt * dz + c * nz;
       yx += kx;
       yy += ky;

@@ -56,9 +56,10 @@ double positive(const json& doc, const char* key, const std::string& file) {
 }
 
 const std::set<std::string> kFields = {
-    "name",         "description",   "mesh",          "units", "mm_per_unit",
-    "E_kPa",        "density_kg_m3", "damping_per_s", "r0_mm", "alpha",
-    "cell_size_mm", "region_cells",  "source",        "nu",    "support"};
+    "name",        "description", "mesh",          "units",
+    "mm_per_unit", "E_kPa",       "density_kg_m3", "damping_per_s",
+    "r0_mm",       "alpha",       "cell_size_mm",  "region_cells",
+    "source",      "nu",          "support",       "far_cell_size_mm"};
 
 bool validName(const std::string& name) {
   return !name.empty() && name.size() <= 64 &&
@@ -104,6 +105,12 @@ OrganEntry readOrganEntry(const std::string& file, bool builtIn) {
   e.alpha = field<double>(doc, "alpha", file);
   if (!(e.alpha >= 0.0)) throw LoadError(file, 0, "'alpha' must not be negative");
   e.cellSize_mm = positive(doc, "cell_size_mm", file);
+  if (doc.contains("far_cell_size_mm")) {
+    e.farCellSize_mm = positive(doc, "far_cell_size_mm", file);
+    if (*e.farCellSize_mm < e.cellSize_mm) {
+      throw LoadError(file, 0, "'far_cell_size_mm' must not be below 'cell_size_mm'");
+    }
+  }
   e.regionCells = field<int>(doc, "region_cells", file);
   if (e.regionCells < 2 || e.regionCells > 64) {
     throw LoadError(file, 0, "'region_cells' must be between 2 and 64");
@@ -150,6 +157,7 @@ json organEntryJson(const OrganEntry& e) {
               {"source", e.source}};
   if (e.mmPerUnit > 0.0) doc["mm_per_unit"] = e.mmPerUnit;
   if (e.poissonRatio) doc["nu"] = *e.poissonRatio;
+  if (e.farCellSize_mm) doc["far_cell_size_mm"] = *e.farCellSize_mm;
   if (e.supportBelow_mm) doc["support"] = {{"below_z_mm", *e.supportBelow_mm}};
   return doc;
 }
@@ -292,6 +300,7 @@ void applyMaterial(const OrganEntry& entry, core::GraspSettings& settings, core:
   settings.r0_mm = entry.r0_mm;
   settings.alpha = entry.alpha;
   settings.cellSize_mm = entry.cellSize_mm;
+  settings.maxCellSize_mm = entry.farCellSize_mm.value_or(0.0);
   settings.cells = entry.regionCells;
   core::applyModel(model, entry.poissonRatio.value_or(core::kTissuePoissonRatio), settings);
   if (entry.supportBelow_mm) settings.support = {true, *entry.supportBelow_mm};

@@ -3,10 +3,13 @@
 
 #include <gtest/gtest.h>
 
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 
+#include "palpa/core/grasp.h"
 #include "palpa/core/load_error.h"
+#include "palpa/core/mesh_bvh.h"
 #include "palpa/core/procedural_shapes.h"
 #include "palpa/organs/mesh_writer.h"
 
@@ -177,6 +180,52 @@ TEST_F(OrganCatalogFiles, PoissonRatioAndSupportAreReadAndChecked) {
   const OrganCatalog catalog = OrganCatalog::load(kBuiltIn, "");
   EXPECT_DOUBLE_EQ(*catalog.find("sphere")->supportBelow_mm, -40.0);
   EXPECT_DOUBLE_EQ(*catalog.find("cube")->supportBelow_mm, -50.0);
+}
+
+TEST_F(OrganCatalogFiles, FarCellSizeIsReadCheckedAndSetsTheCoarsestCells) {
+  expectEntryError(entryWith("far_cell_size_mm", "-20"), "'far_cell_size_mm' must be a positive");
+  expectEntryError(entryWith("far_cell_size_mm", "5"), "must not be below 'cell_size_mm'");
+  const OrganEntry e = readOrganEntry(write("ok.json", entryWith("far_cell_size_mm", "20")));
+  ASSERT_TRUE(e.farCellSize_mm);
+  EXPECT_EQ(organEntryJson(e)["far_cell_size_mm"].get<double>(), 20.0);
+  core::GraspSettings g;
+  applyMaterial(e, g);
+  EXPECT_DOUBLE_EQ(g.maxCellSize_mm, 20.0);
+  // Absent: the catalog's cell size (0 asks the grasp for it).
+  applyMaterial(readOrganEntry(write("plain.json", entryWith("E_kPa", "6"))), g);
+  EXPECT_DOUBLE_EQ(g.maxCellSize_mm, 0.0);
+  const OrganCatalog catalog = OrganCatalog::load(kBuiltIn, "");
+  EXPECT_DOUBLE_EQ(catalog.find("liver")->farCellSize_mm.value_or(0.0), 20.0);
+  EXPECT_FALSE(catalog.find("sphere")->farCellSize_mm);
+}
+
+TEST(OrganCatalog, TheLiversCoarseFarFieldKeepsItsForce) {
+  // The liver's far_cell_size_mm 20 halves its lattice; a 5 mm static pull by the 5 mm jaw
+  // must feel the same as with the far field at the catalog's 10 mm cells.
+  const OrganCatalog catalog = OrganCatalog::load(kBuiltIn, "");
+  const OrganEntry& liver = *catalog.find("liver");
+  const LoadedMesh mesh = loadEntryMesh(liver);
+  const core::MeshBvh bvh(mesh.mesh);
+  const Eigen::Vector3d top(-21.3, -2.0, 51.4);  // the liver retract scenario's grasp point
+  auto pull = [&](double farCell_mm, int& nodes) {
+    core::GraspSettings g;
+    applyMaterial(liver, g);
+    g.maxCellSize_mm = farCell_mm;
+    core::Grasp grasp(bvh, g);
+    core::Pose tip;
+    tip.position = top;
+    EXPECT_EQ(grasp.begin(tip).status, core::GraspStatus::Started);
+    nodes = grasp.lattice().nodeCount();
+    tip.position.z() += 5.0;
+    return grasp.settle(tip).force.z();
+  };
+  int fineNodes = 0, coarseNodes = 0;
+  const double fine = pull(10.0, fineNodes), coarse = pull(20.0, coarseNodes);
+  std::printf("far cells 10 mm: %d nodes, %.1f mN; 20 mm: %d nodes, %.1f mN\n", fineNodes, fine,
+              coarseNodes, coarse);
+  EXPECT_LT(fine, -100.0);  // a real pull, resisted
+  EXPECT_NEAR(coarse / fine, 1.0, 0.01);
+  EXPECT_LT(coarseNodes, 0.6 * fineNodes);
 }
 
 TEST_F(OrganCatalogFiles, UserEntryMayNotShadowABuiltInOne) {

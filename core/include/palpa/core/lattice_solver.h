@@ -33,7 +33,10 @@ struct SolverSettings {
   int maxCgIterations = 200;
   double cgTolerance = 1e-4;  // relative residual; see the note below
   // Residual forces below this need no solving [mN] (in the dynamic step, times dt): round-off
-  // at rest must not set CG iterating on itself.
+  // at rest must not set CG iterating on itself. Kept at round-off: a floor of 0.01-0.1 mN
+  // saves the held pose's 8-9-iteration ticks, but a step that accepts its guess keeps the
+  // guess's velocity undamped, so the lattice drifts instead of coming to rest (measured:
+  // the 10 s hold and the elastic release never settle).
   double cgForceFloor_mN = 1e-9;
 };
 
@@ -110,8 +113,13 @@ class LatticeSolver {
   double largestStrain() const noexcept;    // max |l - l0| / l0 over springs
 
  private:
-  // m_f and the linearisation (m_dir, m_transverse, m_cellGradient) at the current positions.
+  // m_f and the linearisation (m_nx.., m_transverse, m_axialExcess, m_cellGradient) at the current
+  // positions.
   void computeForces() noexcept;
+  // The spring law over m_dx.. into m_nx.., m_tension, m_transverse and m_axialExcess; the fix-up
+  // redoes the logarithmic springs outside stretchLog's series.
+  void springLawPass(int springs) noexcept;
+  void springLawFixUp(int springs) noexcept;
   // y = T^T K T u; sets u's hanging entries to T u first.
   void applyStiffness(Eigen::Matrix3Xd& u, Eigen::Matrix3Xd& y) const noexcept;
   void prolongate(Eigen::Matrix3Xd& a) const noexcept;  // hanging entries from their masters
@@ -132,9 +140,15 @@ class LatticeSolver {
   std::vector<double> m_stiffness;    // [mN/mm]
   std::vector<double> m_restLength;   // [mm]
   std::vector<double> m_inverseRest;  // [1/mm]
-  Eigen::Matrix3Xd m_dir;             // 3 x #springs unit directions at the last force pass
-  std::vector<double> m_transverse;   // #springs max(0, f / l), the PSD-clamped geometric part
-  std::vector<double> m_axial;        // #springs df / dl at the last force pass [mN/mm]
+  // The last force pass, per spring (structure of arrays, so that the spring law vectorises):
+  std::vector<double> m_dx, m_dy, m_dz;  // x_j - x_i [mm]
+  std::vector<double> m_nx, m_ny, m_nz;  // unit directions
+  std::vector<double> m_tension;         // [mN]
+  std::vector<double> m_stretchY;        // Logarithmic: stretchLog's y, (l/l0 - 1) / (l/l0 + 1)
+  // The stiffness product's blocks kt I + (ka - kt) n n^T (in single precision, or with the
+  // product split into gather, vectorised blocks and scatter: measured no faster):
+  std::vector<double> m_transverse;   // kt = max(0, f / l), the PSD-clamped geometric part
+  std::vector<double> m_axialExcess;  // ka - kt, ka = df / dl [mN/mm]
   SpringLaw m_law = SpringLaw::Hooke;
   std::vector<int> m_ownerOffsets;  // #nodes + 1: springs [o[i], o[i+1]) have first node i
   std::vector<int> m_nodeSpringOffsets, m_nodeSprings;  // CSR: the springs at each node

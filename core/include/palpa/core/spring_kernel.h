@@ -21,13 +21,18 @@ enum class SpringLaw {
 //   ln x = 2 (y + y^3/3 + ... + y^11/11),  y = (x - 1) / (x + 1),
 // whose remainder is below 2 |y|^13 / 13 < 2e-13 for |y| <= 0.12 (x in [0.79, 1.27]); libm's
 // log elsewhere. It keeps the logarithmic springs' force pass as cheap as Hooke's.
-inline double stretchLog(double x) noexcept {
-  const double y = (x - 1.0) / (x + 1.0);
-  if (!(std::abs(y) <= 0.12)) return std::log(x);
+constexpr double kStretchSeriesBound = 0.12;  // |y| within which the series holds
+// The series in y = (x - 1) / (x + 1), for |y| <= kStretchSeriesBound: no branch, no call.
+inline double stretchLogSeries(double y) noexcept {
   const double y2 = y * y;
   return 2.0 * y *
          (1.0 +
           y2 * (1.0 / 3 + y2 * (1.0 / 5 + y2 * (1.0 / 7 + y2 * (1.0 / 9 + y2 * (1.0 / 11))))));
+}
+inline double stretchLog(double x) noexcept {
+  const double y = (x - 1.0) / (x + 1.0);
+  if (!(std::abs(y) <= kStretchSeriesBound)) return std::log(x);
+  return stretchLogSeries(y);
 }
 
 inline double springTension(SpringLaw law, double k, double l0, double l) noexcept {

@@ -24,6 +24,10 @@ struct OrganEntry {
   double r0_mm = 15.0;
   double alpha = 1.0;  // [kg/(s^2 mm^3)]
   double cellSize_mm = 10.0;
+  // "far_cell_size_mm": the tissue model's coarsest cells, far from the grip; absent:
+  // cell_size_mm. Coarser suits a thick organ with a wide support (the far field carries
+  // little strain), not a small one, whose support erodes by half a coarse cell.
+  std::optional<double> farCellSize_mm;
   int regionCells = 4;
   std::optional<double> poissonRatio;  // "nu"; absent: the lattice's own (springs only)
   // "support": {"below_z_mm": z}, the surface at or below z glued in place; absent: none.
