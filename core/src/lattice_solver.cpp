@@ -403,7 +403,8 @@ void LatticeSolver::applyStiffness(Eigen::Matrix3Xd& u, Eigen::Matrix3Xd& y) con
   restrict(y);
 }
 
-int LatticeSolver::solve(double a, double b, double floor, Eigen::Matrix3Xd& u) noexcept {
+int LatticeSolver::solve(double a, double b, double floor, double enough,
+                         Eigen::Matrix3Xd& u) noexcept {
   const int nodes = nodeCount();
   // The prescribed part u_c moves to the right-hand side; the tolerance is relative to what
   // is left, the free system's own right-hand side.
@@ -423,7 +424,7 @@ int LatticeSolver::solve(double a, double b, double floor, Eigen::Matrix3Xd& u) 
     }
   }
   m_r = m_free.cwiseProduct(m_r);
-  const double threshold = std::max(m_settings.cgTolerance * m_r.norm(), floor);
+  const double threshold = std::max(m_settings.cgTolerance * m_r.norm(), std::max(enough, floor));
   // The guess on the free DOFs.
   m_p = m_free.cwiseProduct(u);
   if (!m_p.isZero(0.0)) {
@@ -442,7 +443,7 @@ int LatticeSolver::solve(double a, double b, double floor, Eigen::Matrix3Xd& u) 
   double rz = dot(m_r, m_z);
   int iteration = 0;
   for (; iteration < m_settings.maxCgIterations; ++iteration) {
-    if (m_r.norm() <= threshold) break;
+    if (m_r.norm() <= threshold && (iteration > 0 || m_r.norm() <= floor)) break;
     applyStiffness(m_p, m_q);
     for (int node = 0; node < nodes; ++node) {
       m_q.col(node) =
@@ -491,7 +492,8 @@ StepReport LatticeSolver::stepImplicit() noexcept {
     m_r.col(node) = m_mass[node] * m_v.col(node) + dt * m_f.col(node);
   }
   StepReport report;
-  report.iterations = solve(1.0 + dt * c, dt * dt, dt * m_settings.cgForceFloor_mN, m_u);
+  report.iterations = solve(1.0 + dt * c, dt * dt, dt * m_settings.cgForceFloor_mN,
+                            dt * m_settings.cgForceTolerance_mN, m_u);
   if (report.iterations >= m_settings.maxCgIterations) report.status = StepStatus::NotConverged;
   m_vPrevious = m_v;
   m_v = m_u;
@@ -537,7 +539,8 @@ StepReport LatticeSolver::solveStatic(int maxIterations, double forceTolerance) 
     }
     m_r = m_f;
     m_u.setZero();
-    report.iterations += solve(1.0 / (kStaticTau_s * kStaticTau_s), 1.0, 0.1 * forceTolerance, m_u);
+    report.iterations +=
+        solve(1.0 / (kStaticTau_s * kStaticTau_s), 1.0, 0.1 * forceTolerance, 0.0, m_u);
     m_x += m_u;
     if (!m_x.allFinite()) return {StepStatus::NonFinite, report.iterations};
   }

@@ -33,11 +33,14 @@ struct SolverSettings {
   int maxCgIterations = 200;
   double cgTolerance = 1e-4;  // relative residual; see the note below
   // Residual forces below this need no solving [mN] (in the dynamic step, times dt): round-off
-  // at rest must not set CG iterating on itself. Kept at round-off: a floor of 0.01-0.1 mN
-  // saves the held pose's 8-9-iteration ticks, but a step that accepts its guess keeps the
-  // guess's velocity undamped, so the lattice drifts instead of coming to rest (measured:
-  // the 10 s hold and the elastic release never settle).
+  // at rest must not set CG iterating on itself.
   double cgForceFloor_mN = 1e-9;
+  // A step whose residual force is below this [mN, L2 over the free DOFs; times dt] is solved
+  // enough, after at least one iteration: far below what a device renders (~1 mN), and it
+  // keeps a held pose, whose right-hand side fades, from iterating on the relative tolerance
+  // (8-9 iterations every few ticks). The one iteration keeps the damping acting: a step
+  // that took its extrapolated guess unsolved kept that velocity, and the lattice drifted.
+  double cgForceTolerance_mN = 0.02;
 };
 
 enum class StepStatus {
@@ -126,8 +129,9 @@ class LatticeSolver {
   void restrict(Eigen::Matrix3Xd& a) const noexcept;    // hanging entries onto their masters
   // Solves (a M + b K) u = rhs on the free DOFs by PCG. On entry m_r holds rhs and u the
   // prescribed values on constrained DOFs and a guess on free ones.
-  // `floor` is the residual below which nothing is solved, in the units of rhs.
-  int solve(double a, double b, double floor, Eigen::Matrix3Xd& u) noexcept;
+  // `floor` is the residual below which nothing is solved, and `enough` the one below which
+  // one iteration suffices, both in the units of rhs.
+  int solve(double a, double b, double floor, double enough, Eigen::Matrix3Xd& u) noexcept;
   void placeConstrained() noexcept;
   void rebuildDiagonal() noexcept;  // m_diagK from the springs, cells, coupling and bonds  //
                                     // constrained DOFs on their targets, hanging nodes on T x
