@@ -76,6 +76,33 @@ Measured settleCase(const core::MeshBvh& bvh, const core::GraspSettings& setting
   return m;
 }
 
+// One reference case, ready to simulate: its organ's mesh and BVH, the catalog's material
+// under the paper's model with the case's E, the grasp point, the load, the support's height
+// and the reference stiffness.
+struct ReferenceScene {
+  ReferenceScene(const json& c, const organs::OrganEntry& entry)
+      : mesh(organs::loadEntryMesh(entry)),
+        bvh(mesh.mesh),
+        load{c.at("load"), c.at("amplitude")},
+        below_mm(c.at("support").at("z_mm").get<double>()),
+        fem(c.at("stiffness").get<double>()) {
+    organs::applyMaterial(entry, base, core::GraspModel::Paper);
+    base.youngsModulus_kPa = c.at("E_kPa");
+    const json& p0 = c.at("grasp_point_mm");
+    tip.position = Eigen::Vector3d(p0[0], p0[1], p0[2]);
+  }
+  ReferenceScene(const ReferenceScene&) = delete;  // bvh points into mesh
+  ReferenceScene& operator=(const ReferenceScene&) = delete;
+
+  organs::LoadedMesh mesh;
+  core::MeshBvh bvh;
+  core::GraspSettings base;
+  core::Pose tip;
+  Load load;
+  double below_mm;  // the support: glued at or below this height
+  double fem;       // the reference stiffness
+};
+
 std::string referencePath() {
   return (std::filesystem::path(organs::builtInOrganDirectory()).parent_path() / "reference" /
           "fem_reference.json")
@@ -250,29 +277,19 @@ json femAccuracy(const BenchOptions& options) {
     const std::string scene = c.at("scene");
     const double jaw = c.at("jaw_radius_mm");
     const double nu = c.at("nu");
-    const Load load{c.at("load"), c.at("amplitude")};
     if (options.quick && nu != 0.45) continue;
     const organs::OrganEntry* entry = catalog.find(scene);
     if (entry == nullptr) continue;
-    const organs::LoadedMesh mesh = organs::loadEntryMesh(*entry);
-    const core::MeshBvh bvh(mesh.mesh);
-    core::GraspSettings base;
-    organs::applyMaterial(*entry, base, core::GraspModel::Paper);
-    base.youngsModulus_kPa = c.at("E_kPa");
-    core::Pose tip;
-    const json& p0 = c.at("grasp_point_mm");
-    tip.position = Eigen::Vector3d(p0[0], p0[1], p0[2]);
-    // The support's height: glued at or below it.
-    const double below = c.at("support").at("z_mm").get<double>();
-    const double fem = c.at("stiffness");
+    const ReferenceScene r(c, *entry);
+    const double fem = r.fem;
     json row = {{"scene", scene},
                 {"jaw_radius_mm", jaw},
-                {"load", load.kind},
+                {"load", r.load.kind},
                 {"nu", nu},
                 {"unit", c.at("stiffness_unit")},
                 {"fem", fem},
                 {"fem_error_estimate", c.value("error_estimate", 0.0)}};
-    const Measured paper = settleCase(bvh, base, tip, load);
+    const Measured paper = settleCase(r.bvh, r.base, r.tip, r.load);
     row["paper"] = {{"stiffness", paper.stiffness},
                     {"error", paper.stiffness / fem - 1.0},
                     {"nodes", paper.nodes},
@@ -280,9 +297,9 @@ json femAccuracy(const BenchOptions& options) {
     json corrected = json::array();
     for (const double factor : {1.0, 0.5}) {
       if (options.quick && factor != 1.0) continue;
-      core::GraspSettings s = correctedSettings(base, jaw, nu, below);
-      s.cellSize_mm = base.cellSize_mm * factor;
-      const Measured m = settleCase(bvh, s, tip, load);
+      core::GraspSettings s = correctedSettings(r.base, jaw, nu, r.below_mm);
+      s.cellSize_mm = r.base.cellSize_mm * factor;
+      const Measured m = settleCase(r.bvh, s, r.tip, r.load);
       corrected.push_back({{"cell_size_mm", s.cellSize_mm},
                            {"region_cell_mm", core::regionCellSize(s)},
                            {"stiffness", m.stiffness},
@@ -346,29 +363,19 @@ json femSpeedVsError(const BenchOptions& options) {
     const organs::OrganEntry* entry = catalog.find(w.scene);
     if (found == nullptr || entry == nullptr) continue;
     const json& c = *found;
-    const organs::LoadedMesh mesh = organs::loadEntryMesh(*entry);
-    const core::MeshBvh bvh(mesh.mesh);
-    core::GraspSettings base;
-    organs::applyMaterial(*entry, base, core::GraspModel::Paper);
-    base.youngsModulus_kPa = c.at("E_kPa");
-    core::Pose tip;
-    const json& p0 = c.at("grasp_point_mm");
-    tip.position = Eigen::Vector3d(p0[0], p0[1], p0[2]);
-    const Load load{c.at("load"), c.at("amplitude")};
-    const double below_mm = c.at("support").at("z_mm");
-    const double fem = c.at("stiffness");
+    const ReferenceScene r(c, *entry);
     const size_t first = points.size();
     for (const char* configuration : {"paper", "corrected"}) {
       for (const double factor : cellFactors) {
         core::GraspSettings s = std::string(configuration) == "paper"
-                                    ? base
-                                    : correctedSettings(base, jaw_mm, nu, below_mm);
-        s.cellSize_mm = base.cellSize_mm * factor;
-        const Measured m = settleCase(bvh, s, tip, load);
-        const StepTimes t = timeSteps(bvh, s, tip, load, steps);
+                                    ? r.base
+                                    : correctedSettings(r.base, jaw_mm, nu, r.below_mm);
+        s.cellSize_mm = r.base.cellSize_mm * factor;
+        const Measured m = settleCase(r.bvh, s, r.tip, r.load);
+        const StepTimes t = timeSteps(r.bvh, s, r.tip, r.load, steps);
         points.push_back({{"scene", w.scene},
                           {"jaw_radius_mm", jaw_mm},
-                          {"load", load.kind},
+                          {"load", r.load.kind},
                           {"nu", nu},
                           {"configuration", configuration},
                           {"cell_size_mm", s.cellSize_mm},
@@ -376,9 +383,9 @@ json femSpeedVsError(const BenchOptions& options) {
                           {"region_cell_mm", core::regionCellSize(s)},
                           {"nodes", m.nodes},
                           {"unit", c.at("stiffness_unit")},
-                          {"fem", fem},
+                          {"fem", r.fem},
                           {"stiffness", m.stiffness},
-                          {"force_error_pct", 100.0 * (m.stiffness / fem - 1.0)},
+                          {"force_error_pct", 100.0 * (m.stiffness / r.fem - 1.0)},
                           {"step_median_us", t.median_us},
                           {"step_p99_us", t.p99_us},
                           {"converged", m.ok && t.ok}});

@@ -11,15 +11,6 @@ int Lattice::fixedCount() const {
   return static_cast<int>(std::count(fixed.begin(), fixed.end(), std::uint8_t{1}));
 }
 
-double maxSpringStrain(const Lattice& lattice, const Eigen::Matrix3Xd& positions) noexcept {
-  double worst = 0.0;
-  for (const Spring& s : lattice.springs) {
-    const double length = (positions.col(s.j) - positions.col(s.i)).norm();
-    worst = std::max(worst, std::abs(length - s.restLength) / s.restLength);
-  }
-  return worst;
-}
-
 int Lattice::nodeAt(const Eigen::Vector3i& g) const {
   if (g.minCoeff() < 0 || g.maxCoeff() > grid.cells) return -1;
   return nodeOfGridNode[grid.nodeId(g)];

@@ -623,14 +623,4 @@ double LatticeSolver::potentialEnergy() const noexcept {
   return energy;
 }
 
-double LatticeSolver::largestStrain() const noexcept {
-  double strain = 0.0;
-  const int springs = static_cast<int>(m_springI.size());
-  for (int s = 0; s < springs; ++s) {
-    const double l = (m_x.col(m_springJ[s]) - m_x.col(m_springI[s])).norm();
-    strain = std::max(strain, std::abs(l - m_restLength[s]) / m_restLength[s]);
-  }
-  return strain;
-}
-
 }  // namespace palpa::core

@@ -22,20 +22,6 @@ Lattice blockOf(int n, double k = 2.0) {
   return assembleLattice(grid, cells, k, 1.06e-6);
 }
 
-TEST(SpringLattice, MaxStrainIsZeroAtRestAndTheLargestRelativeStretch) {
-  const Lattice lattice = blockOf(2);
-  Eigen::Matrix3Xd x = lattice.restPositions;
-  EXPECT_NEAR(maxSpringStrain(lattice, x), 0.0, 1e-12);
-  // Stretch the block by 10% along x: the edges along x strain by exactly 0.1, and the
-  // diagonals by less.
-  x.row(0) *= 1.1;
-  EXPECT_NEAR(maxSpringStrain(lattice, x), 0.1, 1e-12);
-  // Compress it by 20% instead: the strain is a magnitude.
-  x = lattice.restPositions;
-  x.row(0) *= 0.8;
-  EXPECT_NEAR(maxSpringStrain(lattice, x), 0.2, 1e-12);
-}
-
 TEST(SpringLattice, SingleCellHas28SpringsOfThreeLengths) {
   const Lattice lattice = blockOf(1);
   EXPECT_EQ(lattice.nodeCount(), 8);

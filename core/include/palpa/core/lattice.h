@@ -76,10 +76,6 @@ struct Lattice {
   int locate(const Eigen::Vector3d& p, Eigen::Vector3d& rst) const;
 };
 
-// The largest spring strain |l - l0| / l0 at `positions` (3 x #nodes [mm]): the lattice's
-// proxy for tissue damage. Allocation-free.
-double maxSpringStrain(const Lattice& lattice, const Eigen::Matrix3Xd& positions) noexcept;
-
 // Lays the 28 springs of each listed cell and the lumped masses. No node is fixed and there
 // is no operation node yet: the caller sets the boundary conditions.
 Lattice assembleLattice(const RegionGrid& grid, std::span<const Eigen::Vector3i> cells,

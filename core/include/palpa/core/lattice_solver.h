@@ -113,7 +113,6 @@ class LatticeSolver {
   void springForces(Eigen::Matrix3Xd& out) const noexcept;
   double kineticEnergy() const noexcept;    // [mN*mm = uJ]
   double potentialEnergy() const noexcept;  // springs, volume terms, coupling, bonds [mN*mm]
-  double largestStrain() const noexcept;    // max |l - l0| / l0 over springs
 
  private:
   // m_f and the linearisation (m_nx.., m_transverse, m_axialExcess, m_cellGradient) at the current
