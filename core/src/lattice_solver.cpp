@@ -443,7 +443,8 @@ int LatticeSolver::solve(double a, double b, double floor, double enough,
   double rz = dot(m_r, m_z);
   int iteration = 0;
   for (; iteration < m_settings.maxCgIterations; ++iteration) {
-    if (m_r.norm() <= threshold && (iteration > 0 || m_r.norm() <= floor)) break;
+    const double residual = m_r.norm();
+    if (residual <= threshold && (iteration > 0 || residual <= floor)) break;
     applyStiffness(m_p, m_q);
     for (int node = 0; node < nodes; ++node) {
       m_q.col(node) =

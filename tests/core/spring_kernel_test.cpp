@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include "grasp_scenes.h"
@@ -55,6 +56,32 @@ TEST(LatticeSolver, ExtrapolatedGuessKeepsSmoothPullsToFewIterations) {
     }
   }
   EXPECT_LE(static_cast<double>(total) / ticks, 3.0);
+}
+
+TEST(LatticeSolver, AHeldPoseIteratesLittleAndStillComesToRest) {
+  // A 10 mm pull of the sphere, then the hand still for 1.5 s: the right-hand side fades, and
+  // CG must stop on the residual force (cgForceTolerance_mN) instead of iterating on a
+  // tolerance relative to nothing; yet every step iterates, so the lattice settles. The first
+  // 50 ms after the sudden stop are a transient of their own and not counted.
+  const test::TissueSphereScene scene;
+  Grasp grasp(scene.bvh, scene.settings);
+  Pose p = scene.tip;
+  ASSERT_EQ(grasp.begin(p).status, GraspStatus::Started);
+  for (int k = 1; k <= 500; ++k) {
+    p.position.z() = scene.tip.position.z() + 0.02 * k;
+    grasp.step(p);
+  }
+  int most = 0, fewest = 1000;
+  for (int k = 0; k < 1500; ++k) {
+    grasp.step(p);
+    if (k < 50) continue;
+    most = std::max(most, grasp.lastStep().iterations);
+    fewest = std::min(fewest, grasp.lastStep().iterations);
+  }
+  EXPECT_LE(most, 4);
+  EXPECT_GE(fewest, 1);
+  // Settled: the kinetic energy is a tiny fraction of the strain energy held.
+  EXPECT_LT(grasp.solver().kineticEnergy(), 1e-6 * grasp.solver().potentialEnergy());
 }
 
 }  // namespace
