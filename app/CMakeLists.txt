@@ -24,6 +24,7 @@ add_executable(palpa
   session_view.cpp
   sessions_command.cpp
   simulate_command.cpp
+  task_view.cpp
   train_command.cpp
   view_options.cpp
 )

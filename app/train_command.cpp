@@ -33,15 +33,23 @@
 #endif
 #include "palpa/ui/lattice_scene.h"
 #include "palpa/ui/organ_view.h"
+#include "palpa/ui/tool_cues.h"
 #include "palpa/ui/trainer_window.h"
 #include "session_finish.h"
 #include "session_scene.h"
+#include "task_view.h"
 #include "view_options.h"
 
 namespace palpa::app {
 namespace {
 
 using Clock = std::chrono::steady_clock;
+
+// How long a message such as "too far: 11 mm" stays in the view [s].
+constexpr double kMessage_s = 2.5;
+// The task's progress at which it counts as done (the metric reaches 0.9999 on a full pull,
+// its last sample a tick before the peak).
+constexpr double kTaskDone = 0.99;
 
 struct TrainOptions {
   std::string organ;
@@ -53,6 +61,7 @@ struct TrainOptions {
   std::string db;
   double seconds = 0.0;
   double fps = 60.0;
+  double cardSeconds = 0.0;
   bool offscreen = false;
   std::string snapshot;
   std::string jsonPath;
@@ -166,6 +175,13 @@ int runTrain(const TrainOptions& o) {
   view.showLattice(o.view.lattice);
   ui::LatticeScene scene(view, mesh);
   view.fitCamera();
+  // Where the tool is against the organ, and the task drawn on it.
+  const ui::ToolCueFinder cueFinder(mesh, tools.grasp.captureDistance_mm);
+  std::optional<ui::TaskMarker> marker;
+  if (scenario) {
+    marker = taskMarker(*scenario, cueFinder);
+    view.setTask(&*marker);
+  }
   if (!view.stereoNotice().empty()) std::printf("palpa train: %s\n", view.stereoNotice().c_str());
 
   // Recording: the session store's recorder drains the loop's ring on its own thread.
@@ -207,6 +223,18 @@ int runTrain(const TrainOptions& o) {
   double progress = std::numeric_limits<double>::quiet_NaN();
   std::uint64_t lastTick = ~0ull;
   bool haveSample = false;
+  // The trainee's messages, and how the session ended.
+  struct Shown {
+    double time_s;
+    std::string text;
+  };
+  std::vector<Shown> messages;
+  std::string message;
+  Clock::time_point messageUntil = began;
+  bool wasPressed = false, grasped = false;
+  double firstTime_s = std::numeric_limits<double>::quiet_NaN();
+  std::string ending;
+  const std::string instruction = scenario ? taskInstruction(*scenario) : std::string();
   auto frame = [&]() -> bool {
     core::TripleBuffer<core::LatticeSnapshot>& lattice = loop.lattice();
     lattice.take();
@@ -232,8 +260,29 @@ int runTrain(const TrainOptions& o) {
     tip.position = Eigen::Vector3d(s.position_mm[0], s.position_mm[1], s.position_mm[2]);
     tip.orientation =
         Eigen::Quaterniond(s.orientation[0], s.orientation[1], s.orientation[2], s.orientation[3]);
-    view.setTool(tip, s.tool == core::ToolState::Grasping || s.tool == core::ToolState::Building);
+    const bool free = s.tool == core::ToolState::Free || s.tool == core::ToolState::Relaxing;
+    const ui::ToolCues cues = free ? cueFinder.find(tip.position) : ui::ToolCues{};
+    view.setTool(tip, s.tool == core::ToolState::Grasping || s.tool == core::ToolState::Building,
+                 free && haveSample ? &cues : nullptr);
     view.setForce(tip.position, Eigen::Vector3d(s.force_mN[0], s.force_mN[1], s.force_mN[2]));
+    const Clock::time_point now = Clock::now();
+    // A grasp the button asked for but the tool did not take: the tip was too far.
+    const bool pressed = haveSample && (s.buttons & 1u) != 0;
+    if (pressed && !wasPressed && tools.mode == haptics::ToolMode::Grasp &&
+        s.tool == core::ToolState::Free && std::isfinite(cues.distance_mm) && !cues.inReach) {
+      char text[96];
+      std::snprintf(text, sizeof text,
+                    "too far: %.0f mm\nbring the tip closer, until it turns green",
+                    cues.distance_mm);
+      message = text;
+      messageUntil = now + std::chrono::duration_cast<Clock::duration>(
+                               std::chrono::duration<double>(kMessage_s));
+      messages.push_back({s.time_s, text});
+    }
+    wasPressed = pressed;
+    if (inContact(s)) grasped = true;
+    if (!message.empty() && (now >= messageUntil || !free)) message.clear();
+    view.setMessage(message);
     if (scenario && haveSample && s.tick != lastTick) {
       // A sample a frame: the tick that started a grasp or a contact is seldom among them, so
       // its event is marked on the first sample that shows the tool in it.
@@ -249,7 +298,6 @@ int runTrain(const TrainOptions& o) {
         progress = data::metricValue(data::computeMetrics(history, *scenario), "task_progress");
       }
     }
-    const Clock::time_point now = Clock::now();
     frameTimes_s.push_back(std::chrono::duration<double>(now - last).count());
     last = now;
     ++windowFrames;
@@ -262,7 +310,19 @@ int runTrain(const TrainOptions& o) {
       windowFrames = 0;
       windowStart = now;
     }
+    if (haveSample && !std::isfinite(firstTime_s)) firstTime_s = s.time_s;
     ui::HudState hud;
+    hud.instruction = instruction;
+    const double taskTime_s = haveSample ? s.time_s - firstTime_s : 0.0;
+    if (scenario) {
+      hud.timeLeft_s = scenario->timeLimit_s - taskTime_s;
+      hud.safeForce_N = scenario->safeForce_mN / 1000.0;
+      view.setTaskProgress(progress);
+    }
+    if (free && haveSample) {
+      hud.distance_mm = cues.distance_mm;
+      hud.inReach = cues.inReach;
+    }
     hud.force_N = 1e-3 * norm3(s.force_mN);
     hud.torque_Nmm = 1e-3 * norm3(s.torque_mNmm);
     hud.hapticRate_Hz = rate;
@@ -274,9 +334,29 @@ int runTrain(const TrainOptions& o) {
     if (mouse != nullptr) hud.notice = ui::kTrainerControls;
     view.setHud(hud);
     const double elapsed = std::chrono::duration<double>(now - began).count();
-    if (g_stop.load()) return false;
-    if (o.seconds > 0.0 && elapsed >= o.seconds) return false;
-    if (scriptTicks > 0 && loop.tickCount() >= scriptTicks) return false;
+    if (g_stop.load()) {
+      ending = "interrupted";
+      return false;
+    }
+    if (o.seconds > 0.0 && elapsed >= o.seconds) {
+      ending = "time up";
+      return false;
+    }
+    if (scriptTicks > 0 && loop.tickCount() >= scriptTicks) {
+      ending = "the script ended";
+      return false;
+    }
+    if (scenario && record) {
+      // The task done and let go, or the time out (where the rubric's time item reaches 0).
+      if (grasped && free && std::isfinite(progress) && progress >= kTaskDone) {
+        ending = "task done";
+        return false;
+      }
+      if (taskTime_s >= data::timeOut_s(*scenario)) {
+        ending = "time out";
+        return false;
+      }
+    }
     return true;
   };
 
@@ -316,6 +396,10 @@ int runTrain(const TrainOptions& o) {
       ui::stereoModeName(view.stereo()), 1e3 * medianFrame_s, 1.0 / medianFrame_s,
       stats.ticks / wall_s, static_cast<unsigned long long>(stats.ticks), stats.period.p99_us);
   int code = 0;
+  // The score card stays until a key is pressed in a trainee's window; a scripted run's only
+  // when asked to.
+  const bool waitForKey = record && !o.offscreen && (o.device != "script" || o.cardSeconds > 0.0);
+  std::string card, endingShown;
   nlohmann::json result{{"organ", organ.entry.name},
                         {"device", o.device},
                         {"width", options.width},
@@ -338,12 +422,23 @@ int runTrain(const TrainOptions& o) {
     printScore(score, metrics);
     result["session"] = session;
     result["score"] = score.total;
+    if (ending.empty()) ending = "quit";
+    result["ending"] = ending;
+    endingShown = ending;
+    card = scoreCardText(*scenario, score, waitForKey ? "press any key to close" : "");
     code = lost ? 1 : 0;
   }
-  if (!o.snapshot.empty()) {
-    frame();
-    view.saveImage(o.snapshot);
+  if (!o.snapshot.empty() || record) frame();
+  if (record) {
+    view.setMessage(endingShown);
+    view.setScoreCard(card);
   }
+  if (!o.snapshot.empty()) view.saveImage(o.snapshot);
+  if (waitForKey) ui::showUntilKey(view, o.cardSeconds);
+  nlohmann::json shown = nlohmann::json::array();
+  for (const Shown& m : messages) shown.push_back({{"time_s", m.time_s}, {"text", m.text}});
+  result["messages"] = shown;
+  if (record) result["score_card"] = card;
   if (!o.jsonPath.empty()) writeJsonFile(o.jsonPath, result);
   return g_stop.load() ? 130 : code;
 }
@@ -370,6 +465,10 @@ Action addTrainCommand(CLI::App& app) {
   cmd->add_option("--fps", o->fps, "frames per second to aim for (0: as fast as they render)")
       ->check(CLI::Range(0.0, 1000.0))
       ->default_str("60");
+  cmd->add_option("--card-seconds", o->cardSeconds,
+                  "how long the score card stays at the end (0: until a key; a scripted run "
+                  "does not wait unless given this)")
+      ->check(CLI::NonNegativeNumber);
   cmd->add_flag("--offscreen", o->offscreen, "render without a window on screen");
   cmd->add_option("--snapshot", o->snapshot, "write the last frame as a PNG");
   cmd->add_option("--json", o->jsonPath, "write the frame and loop rates as JSON");

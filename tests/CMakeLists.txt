@@ -67,7 +67,8 @@ add_library(palpa_xvfb OBJECT support/xvfb_environment.cpp)
 target_link_libraries(palpa_xvfb PUBLIC X11::X11 GTest::gtest)
 set(PALPA_TEST_LIBS palpa_ui palpa_xvfb)
 palpa_test(palpa_ui_tests ui/stereo_mode_test.cpp ui/organ_view_test.cpp ui/trainer_style_test.cpp
-  ui/review_timeline_test.cpp ui/force_chart_test.cpp ui/video_writer_test.cpp)
+  ui/review_timeline_test.cpp ui/force_chart_test.cpp ui/video_writer_test.cpp
+  ui/trainer_cues_test.cpp)
 target_include_directories(palpa_ui_tests PRIVATE ${PROJECT_SOURCE_DIR}/ui/src)
 # The view, chart and video tests render their own windows and read the pixels back through
 # VTK. One vtk_module_autoinit per target: a second would redefine its AUTOINIT_INCLUDE.

@@ -5,11 +5,14 @@ find_package(VTK REQUIRED COMPONENTS CommonCore CommonDataModel CommonTransforms
              RenderingAnnotation InteractionStyle InteractionWidgets ChartsCore
              RenderingContext2D RenderingContextOpenGL2 ViewsContext2D IOImage IOOggTheora)
 add_library(palpa_ui
+  src/force_bar.cpp
   src/lattice_scene.cpp
   src/organ_view.cpp
   src/plot_image.cpp
   src/review_window.cpp
   src/stereo_mode.cpp
+  src/task_overlay.cpp
+  src/tool_cues.cpp
   src/trainer_window.cpp
   src/view_video.cpp
   src/window_png.cpp

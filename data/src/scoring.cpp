@@ -143,6 +143,10 @@ std::string completionNote(double fraction) {
 
 }  // namespace
 
+double timeOut_s(const Scenario& scenario) {
+  return kTimeZeroAtLimits * scenario.timeLimit_s;
+}
+
 Score scoreSession(std::span<const Metric> metrics, const Scenario& scenario) {
   // Weights by item name; a name the scenario leaves out weighs 0, and a scenario without any
   // weights uses the defaults.

@@ -4,6 +4,7 @@
 #include <vtkNew.h>
 #include <vtkPNGReader.h>
 
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
@@ -73,14 +74,64 @@ TEST_F(ViewCommands, TrainWindowRendersAScriptedGraspAndRecordsIt) {
   EXPECT_GE(j["servo_ticks"].get<int>(), 2000);
   EXPECT_EQ(j["session"].get<int>(), 1);
   EXPECT_NE(r.output.find("score"), std::string::npos);
+  // The session ends on the score card: every rubric item with its points and reason.
+  const std::string card = j["score_card"].get<std::string>();
+  for (const char* item : {"completion", "force", "time", "economy", "smoothness", "tissue"}) {
+    EXPECT_NE(card.find(item), std::string::npos) << item << " in\n" << card;
+  }
+  EXPECT_NE(card.find("retracted 20 of 20 mm"), std::string::npos) << card;
+  char total[32];
+  std::snprintf(total, sizeof total, "score %.1f / 100", j["score"].get<double>());
+  EXPECT_NE(card.find(total), std::string::npos) << card;
+  EXPECT_EQ(j["ending"], "task done");
   const Png png = readPng(path("w.png"));
   EXPECT_EQ(png.width, 320);
   EXPECT_EQ(png.height, 256);
-  EXPECT_GT(fleshPixels(png), 320 * 256 / 20);
+  // The organ around the card, and the card's dark panel over its middle.
+  EXPECT_GT(fleshPixels(png), 320 * 256 / 40);
+  EXPECT_LT(png.at(160, 128, 0), 90);
   // The recorded session reviews like any other.
   const Result review = run("review --session 1 --snapshot " + path("r.png") +
                             " --at 0.5 --size 160x128 --db " + path("t.db"));
   EXPECT_EQ(review.exitCode, 0) << review.output;
+}
+
+TEST_F(ViewCommands, AMissedGraspShowsHowFarTheTipWas) {
+  // The tip comes down over the sphere's top (r 45) but stops 13 mm short, and grasps there;
+  // then, beside it, a run that only hovers there.
+  auto script = [&](const std::string& name, bool grasp) {
+    std::ofstream out(path(name));
+    out << R"({"start": {"position_mm": [0, 0, 75]}, "steps": [)"
+        << (grasp ? R"({"grasp_at_mm": [0, 0, 58], "approach_s": 0.5}, {"hold_s": 0.3},
+                       {"release": true}, {"hold_s": 0.7}]})"
+                  : R"({"move_mm": [0, 0, -17], "over_s": 0.5}, {"hold_s": 1.0}]})");
+  };
+  script("miss.json", true);
+  script("hover.json", false);
+  for (const char* run_ : {"miss", "hover"}) {
+    const std::string name(run_);
+    const Result r = run("train --device script --organ sphere --script " + path(name + ".json") +
+                         " --size 400x320 --fps 0 --snapshot " + path(name + ".png") + " --json " +
+                         path(name + ".out"));
+    ASSERT_EQ(r.exitCode, 0) << r.output;
+  }
+  const nlohmann::json miss = readJson(path("miss.out"));
+  ASSERT_EQ(miss["messages"].size(), 1u) << miss.dump();
+  EXPECT_EQ(miss["messages"][0]["text"].get<std::string>().rfind("too far: 13 mm", 0), 0u)
+      << miss.dump();
+  EXPECT_EQ(readJson(path("hover.out"))["messages"].size(), 0u);
+  // The message is in the view, in yellow below the organ's middle, and only after the miss.
+  auto yellowText = [](const Png& png) {
+    int n = 0;
+    for (int y = png.height / 10; y < png.height * 3 / 10; ++y) {
+      for (int x = png.width / 4; x < png.width * 3 / 4; ++x) {
+        n += png.at(x, y, 0) > 200 && png.at(x, y, 1) > 150 && png.at(x, y, 2) < 120;
+      }
+    }
+    return n;
+  };
+  EXPECT_GT(yellowText(readPng(path("miss.png"))), 100);
+  EXPECT_EQ(yellowText(readPng(path("hover.png"))), 0);
 }
 
 TEST_F(ViewCommands, SnapshotsAtRestAndMidPullDifferMostWhereThePullIs) {

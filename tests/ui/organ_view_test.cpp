@@ -23,51 +23,10 @@
 #include "palpa/core/procedural_shapes.h"
 #include "palpa/core/surface_model.h"
 #include "palpa/ui/lattice_scene.h"
+#include "view_image.h"
 
 namespace palpa::ui {
 namespace {
-
-// An RGB image read back from the view: width x height, rows bottom up.
-struct Image {
-  int width = 0, height = 0;
-  std::vector<unsigned char> rgb;
-  int at(int x, int y, int c) const { return rgb[3 * (y * width + x) + c]; }
-};
-
-Image grab(OrganView& view) {
-  view.render();
-  vtkNew<vtkWindowToImageFilter> filter;
-  filter->SetInput(view.window());
-  filter->ReadFrontBufferOff();
-  filter->Update();
-  vtkImageData* data = filter->GetOutput();
-  Image image;
-  int dims[3];
-  data->GetDimensions(dims);
-  image.width = dims[0];
-  image.height = dims[1];
-  const auto* p = static_cast<const unsigned char*>(data->GetScalarPointer());
-  const int components = data->GetNumberOfScalarComponents();
-  for (int i = 0; i < image.width * image.height; ++i) {
-    for (int c = 0; c < 3; ++c) image.rgb.push_back(p[components * i + c]);
-  }
-  return image;
-}
-
-// Centroid of the pixels whose channel c differs from the background's by more than 12.
-Eigen::Vector3d channelBlob(const Image& image, const Image& background, int c) {
-  double sx = 0.0, sy = 0.0, n = 0.0;
-  for (int y = 0; y < image.height; ++y) {
-    for (int x = 0; x < image.width; ++x) {
-      if (std::abs(image.at(x, y, c) - background.at(x, y, c)) > 12) {
-        sx += x;
-        sy += y;
-        n += 1.0;
-      }
-    }
-  }
-  return {n > 0 ? sx / n : 0.0, n > 0 ? sy / n : 0.0, n};
-}
 
 ViewOptions smallView(StereoMode stereo = StereoMode::Off, bool offscreen = true) {
   ViewOptions o;
@@ -120,6 +79,21 @@ TEST(OrganView, HudPrintsForceTorqueRatesAndProgress) {
   EXPECT_NE(text.find("tool grasping"), std::string::npos) << text;
   HudState bare;
   EXPECT_EQ(hudText(bare).find("Hz"), std::string::npos);
+  EXPECT_EQ(hudText(bare).find("time left"), std::string::npos);
+  EXPECT_EQ(hudText(bare).find("tip to surface"), std::string::npos);
+  // The task's line, its countdown and the depth gauge come first, where the eye starts.
+  hud.instruction = "Grasp inside the yellow ring and pull 20 mm up, under 2.0 N, in 8 s";
+  hud.timeLeft_s = 5.25;
+  hud.distance_mm = 11.04;
+  const std::string task = hudText(hud);
+  EXPECT_EQ(task.find(hud.instruction + "\ntime left   5.2 s\ntip to surface  11.0 mm\n"), 0u)
+      << task;
+  hud.timeLeft_s = -1.5;
+  hud.distance_mm = 3.0;
+  hud.inReach = true;
+  const std::string late = hudText(hud);
+  EXPECT_NE(late.find("over time   1.5 s"), std::string::npos) << late;
+  EXPECT_NE(late.find("tip to surface   3.0 mm  in reach: grasp"), std::string::npos) << late;
 }
 
 TEST(OrganView, AnaglyphPutsTheLeftEyeInRedAndTheRightInCyanWithAHorizontalOffset) {

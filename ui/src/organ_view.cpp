@@ -14,6 +14,7 @@
 #include <vtkPolyData.h>
 #include <vtkPolyDataMapper.h>
 #include <vtkProperty.h>
+#include <vtkRegularPolygonSource.h>
 #include <vtkRenderWindow.h>
 #include <vtkRenderer.h>
 #include <vtkSphereSource.h>
@@ -25,6 +26,8 @@
 #include <cstdlib>
 #include <stdexcept>
 
+#include "force_bar.h"
+#include "task_overlay.h"
 #include "window_png.h"
 #include "x_display.h"
 
@@ -32,6 +35,12 @@ namespace palpa::ui {
 namespace {
 
 constexpr double kArrow_mmPerN = 10.0;
+constexpr double kTipRadius_mm = 2.5;
+constexpr double kFlesh[3] = {0.78, 0.36, 0.32};
+// The shadow: a disc of the tip's size spreading with the tip's height h, r = r_tip + 0.05 h,
+// and fading from near black to a darker flesh by 60 mm up, as a soft light's would.
+constexpr double kShadowSpread = 0.05;
+constexpr double kShadowFade_mm = 60.0;
 
 void setPoints(vtkPoints* points, const Eigen::Matrix3Xd& positions, int count) {
   points->SetNumberOfPoints(count);
@@ -73,8 +82,22 @@ LatticeOverlay makeLatticeOverlay(const core::Lattice& lattice) {
 }
 
 std::string hudText(const HudState& hud) {
-  char line[160];
+  char line[200];
   std::string text;
+  if (!hud.instruction.empty()) text += hud.instruction + "\n";
+  if (std::isfinite(hud.timeLeft_s)) {
+    if (hud.timeLeft_s >= 0.0) {
+      std::snprintf(line, sizeof line, "time left %5.1f s\n", hud.timeLeft_s);
+    } else {
+      std::snprintf(line, sizeof line, "over time %5.1f s\n", -hud.timeLeft_s);
+    }
+    text += line;
+  }
+  if (std::isfinite(hud.distance_mm)) {
+    std::snprintf(line, sizeof line, "tip to surface %5.1f mm%s\n", hud.distance_mm,
+                  hud.inReach ? "  in reach: grasp" : "");
+    text += line;
+  }
   std::snprintf(line, sizeof line, "force  %6.2f N    torque %7.1f N*mm\n", hud.force_N,
                 hud.torque_Nmm);
   text += line;
@@ -131,6 +154,12 @@ struct OrganView::Impl {
   vtkNew<vtkActor> arrow;
   vtkNew<vtkMatrix4x4> arrowMatrix;
   vtkNew<vtkTextActor> hud;
+  // The tool's shadow on the organ: a core and, under it, a wider lighter penumbra.
+  vtkNew<vtkActor> shadow, penumbra;
+  vtkNew<vtkMatrix4x4> shadowMatrix, penumbraMatrix;
+  vtkNew<vtkTextActor> message, card;
+  std::unique_ptr<TaskOverlay> task;
+  std::unique_ptr<ForceBar> forceBar;
   bool haveLattice = false;
   Eigen::Vector3d restMin = Eigen::Vector3d::Zero(), restMax = Eigen::Vector3d::Zero();
 };
@@ -164,7 +193,7 @@ OrganView::OrganView(const ViewOptions& options)
   v.organ->SetMapper(organMapper);
   vtkProperty* flesh = v.organ->GetProperty();
   flesh->SetInterpolationToGouraud();
-  flesh->SetColor(0.78, 0.36, 0.32);
+  flesh->SetColor(kFlesh[0], kFlesh[1], kFlesh[2]);
   flesh->SetSpecular(0.35);
   flesh->SetSpecularPower(25.0);
   v.renderer->AddActor(v.organ);
@@ -198,7 +227,7 @@ OrganView::OrganView(const ViewOptions& options)
 
   // The tool: a ball at the tip and a shaft along the stylus' +z.
   vtkNew<vtkSphereSource> ball;
-  ball->SetRadius(2.5);
+  ball->SetRadius(kTipRadius_mm);
   ball->SetThetaResolution(20);
   ball->SetPhiResolution(14);
   vtkNew<vtkPolyDataMapper> ballMapper;
@@ -234,8 +263,53 @@ OrganView::OrganView(const ViewOptions& options)
   v.arrow->VisibilityOff();
   v.overlay->AddActor(v.arrow);  // over the organ: the force on the hand points into it
 
+  vtkNew<vtkRegularPolygonSource> disc;
+  disc->SetNumberOfSides(32);
+  disc->SetRadius(1.0);
+  disc->GeneratePolylineOff();
+  vtkNew<vtkPolyDataMapper> discMapper;
+  discMapper->SetInputConnection(disc->GetOutputPort());
+  // Lit as the flesh is, but darker: a shadow darkens whatever light the surface gets.
+  for (vtkActor* a : {v.shadow.Get(), v.penumbra.Get()}) {
+    a->SetMapper(discMapper);
+    a->GetProperty()->SetSpecular(0.0);
+    a->VisibilityOff();
+    v.renderer->AddActor(a);
+  }
+  v.shadow->SetUserMatrix(v.shadowMatrix);
+  v.penumbra->SetUserMatrix(v.penumbraMatrix);
+
+  v.task = std::make_unique<TaskOverlay>(v.overlay);
+  const int fontSize = std::max(12, options.height / 56);
+  v.forceBar = std::make_unique<ForceBar>(v.renderer, fontSize);
+  v.message->GetTextProperty()->SetFontSize(2 * fontSize);
+  v.message->GetTextProperty()->SetBold(1);
+  v.message->GetTextProperty()->SetColor(1.0, 0.85, 0.3);
+  v.message->GetTextProperty()->SetJustificationToCentered();
+  v.message->GetTextProperty()->SetVerticalJustificationToTop();
+  v.message->GetTextProperty()->SetBackgroundColor(0.05, 0.05, 0.07);
+  v.message->GetTextProperty()->SetBackgroundOpacity(0.75);
+  v.message->GetPositionCoordinate()->SetCoordinateSystemToNormalizedViewport();
+  v.message->SetPosition(0.5, 0.22);  // below the organ's middle, clear of the HUD
+  v.message->VisibilityOff();
+  v.renderer->AddViewProp(v.message);
+  v.card->GetTextProperty()->SetFontFamilyToCourier();
+  v.card->GetTextProperty()->SetFontSize(fontSize + 2);
+  v.card->GetTextProperty()->SetColor(0.97, 0.97, 0.97);
+  v.card->GetTextProperty()->SetJustificationToCentered();
+  v.card->GetTextProperty()->SetVerticalJustificationToCentered();
+  v.card->GetTextProperty()->SetBackgroundColor(0.06, 0.08, 0.12);
+  v.card->GetTextProperty()->SetBackgroundOpacity(0.92);
+  v.card->GetTextProperty()->SetFrame(1);
+  v.card->GetTextProperty()->SetFrameColor(0.95, 0.8, 0.3);
+  v.card->GetTextProperty()->SetFrameWidth(2);
+  v.card->GetPositionCoordinate()->SetCoordinateSystemToNormalizedViewport();
+  v.card->SetPosition(0.5, 0.5);
+  v.card->VisibilityOff();
+  v.overlay->AddViewProp(v.card);
+
   v.hud->GetTextProperty()->SetFontFamilyToCourier();
-  v.hud->GetTextProperty()->SetFontSize(std::max(12, options.height / 56));
+  v.hud->GetTextProperty()->SetFontSize(fontSize);
   v.hud->GetTextProperty()->SetColor(0.95, 0.95, 0.95);
   v.hud->GetTextProperty()->SetVerticalJustificationToTop();
   v.hud->GetPositionCoordinate()->SetCoordinateSystemToNormalizedViewport();
@@ -355,16 +429,69 @@ void OrganView::showLattice(bool shown) {
   v.operationActor->SetVisibility(visible && v.operationNode >= 0 ? 1 : 0);
 }
 
-void OrganView::setTool(const core::Pose& tip, bool closed) {
+void OrganView::setTool(const core::Pose& tip, bool closed, const ToolCues* cues) {
   Impl& v = *m_impl;
   setMatrix(v.toolMatrix, tip.orientation.normalized().toRotationMatrix(), tip.position);
   v.tip->SetVisibility(1);
   v.shaft->SetVisibility(1);
+  const bool inReach = cues != nullptr && cues->inReach;
   if (closed) {
     v.tip->GetProperty()->SetColor(1.0, 0.7, 0.15);
+  } else if (inReach) {
+    v.tip->GetProperty()->SetColor(0.3, 1.0, 0.4);
   } else {
     v.tip->GetProperty()->SetColor(0.55, 0.75, 1.0);
   }
+  const bool shadow = cues != nullptr && cues->shadow && tip.position.allFinite();
+  v.shadow->SetVisibility(shadow ? 1 : 0);
+  v.penumbra->SetVisibility(shadow ? 1 : 0);
+  if (!shadow) return;
+  const double height = std::max(0.0, tip.position.z() - cues->shadowPoint.z());
+  const double radius = kTipRadius_mm + kShadowSpread * height;
+  const double fade = std::min(1.0, height / kShadowFade_mm);
+  // The disc source lies in z = 0: turn z onto the surface normal.
+  const Eigen::Vector3d z = cues->shadowNormal.normalized();
+  const Eigen::Vector3d helper =
+      std::abs(z.x()) < 0.9 ? Eigen::Vector3d::UnitX() : Eigen::Vector3d::UnitY();
+  const Eigen::Vector3d x = z.cross(helper).normalized();
+  const Eigen::Vector3d y = z.cross(x);
+  Eigen::Matrix3d r;
+  r << x, y, z;
+  // Lifted off the surface, the core above the penumbra, so that neither fights its depth.
+  setMatrix(v.shadowMatrix, radius * r, cues->shadowPoint + 0.5 * z);
+  setMatrix(v.penumbraMatrix, 1.6 * radius * r, cues->shadowPoint + 0.3 * z);
+  const double core = 0.3 + 0.35 * fade, edge = 0.62 + 0.2 * fade;  // of the flesh's colour
+  v.shadow->GetProperty()->SetColor(core * kFlesh[0], core * kFlesh[1], core * kFlesh[2]);
+  v.penumbra->GetProperty()->SetColor(edge * kFlesh[0], edge * kFlesh[1], edge * kFlesh[2]);
+}
+
+void OrganView::setTask(const TaskMarker* task) {
+  m_impl->task->set(task);
+}
+
+void OrganView::setTaskProgress(double progress) {
+  m_impl->task->setProgress(progress);
+}
+
+void OrganView::setMessage(const std::string& message) {
+  Impl& v = *m_impl;
+  v.message->SetVisibility(message.empty() ? 0 : 1);
+  v.message->SetInput(message.empty() ? " " : message.c_str());
+}
+
+void OrganView::setScoreCard(const std::string& text) {
+  Impl& v = *m_impl;
+  v.card->SetVisibility(text.empty() ? 0 : 1);
+  v.card->SetInput(text.empty() ? " " : text.c_str());
+  // The widest line fits the view: a fixed-width glyph is about 0.6 of the font size wide.
+  std::size_t widest = 1, length = 0;
+  for (const char c : text) {
+    length = c == '\n' ? 0 : length + 1;
+    widest = std::max(widest, length);
+  }
+  const double fits = 0.95 * m_options.width / (0.6 * static_cast<double>(widest));
+  const int base = std::max(12, m_options.height / 56) + 2;
+  v.card->GetTextProperty()->SetFontSize(std::max(6, std::min(base, static_cast<int>(fits))));
 }
 
 void OrganView::setForce(const Eigen::Vector3d& at_mm, const Eigen::Vector3d& force_mN) {
@@ -392,6 +519,7 @@ void OrganView::setHud(const HudState& hud) {
   HudState shown = hud;
   if (shown.notice.empty()) shown.notice = m_notice;
   m_impl->hud->SetInput(hudText(shown).c_str());
+  m_impl->forceBar->set(hud.force_N, hud.safeForce_N);
 }
 
 void OrganView::fitCamera() {

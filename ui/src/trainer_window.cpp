@@ -3,6 +3,7 @@
 #include <vtkCallbackCommand.h>
 #include <vtkCamera.h>
 #include <vtkCommand.h>
+#include <vtkInteractorStyle.h>
 #include <vtkNew.h>
 #include <vtkObjectFactory.h>
 #include <vtkRenderWindow.h>
@@ -157,6 +158,45 @@ void runTrainerWindow(OrganView& view, PointerInput* input, const std::function<
   // fps <= 0: as fast as frames render (a 1 ms timer).
   interactor->CreateRepeatingTimer(
       fps > 0.0 ? static_cast<unsigned long>(std::max(1.0, 1000.0 / fps)) : 1ul);
+  view.render();
+  interactor->Start();
+  interactor->SetRenderWindow(nullptr);
+}
+
+namespace {
+
+// Any key or button ends the wait; the camera stays where the session left it.
+class CardStyle : public vtkInteractorStyle {
+ public:
+  static CardStyle* New();
+  vtkTypeMacro(CardStyle, vtkInteractorStyle)
+
+      void OnKeyPress() override {
+    GetInteractor()->TerminateApp();
+  }
+  void OnLeftButtonDown() override { GetInteractor()->TerminateApp(); }
+  void OnChar() override {}
+};
+vtkStandardNewMacro(CardStyle);
+
+void onCardTimeout(vtkObject* caller, unsigned long, void*, void*) {
+  static_cast<vtkRenderWindowInteractor*>(caller)->TerminateApp();
+}
+
+}  // namespace
+
+void showUntilKey(OrganView& view, double seconds) {
+  vtkNew<vtkRenderWindowInteractor> interactor;
+  vtkNew<CardStyle> style;
+  interactor->SetInteractorStyle(style);
+  interactor->SetRenderWindow(view.window());
+  interactor->Initialize();
+  vtkNew<vtkCallbackCommand> timeout;
+  timeout->SetCallback(onCardTimeout);
+  if (seconds > 0.0) {
+    interactor->AddObserver(vtkCommand::TimerEvent, timeout);
+    interactor->CreateOneShotTimer(static_cast<unsigned long>(std::ceil(1000.0 * seconds)));
+  }
   view.render();
   interactor->Start();
   interactor->SetRenderWindow(nullptr);

@@ -56,5 +56,7 @@ Score scoreSession(std::span<const Metric> metrics, const Scenario& scenario);
 //  "completion_factor", "points", "reason"}]}
 std::string scoreJson(const Score& score);
 double metricValue(std::span<const Metric> metrics, const std::string& name);  // NaN if absent
+// When the rubric's time item reaches 0 [s from the session's start]: the trainer's time out.
+double timeOut_s(const Scenario& scenario);
 
 }  // namespace palpa::data

@@ -11,6 +11,8 @@
 #include "palpa/core/pose.h"
 #include "palpa/core/triangle_mesh.h"
 #include "palpa/ui/stereo_mode.h"
+#include "palpa/ui/task_marker.h"
+#include "palpa/ui/tool_cues.h"
 
 class vtkRenderWindow;
 class vtkRenderer;
@@ -43,8 +45,13 @@ LatticeOverlay makeLatticeOverlay(const core::Lattice& lattice);
 
 // What the HUD prints. NaN hides a field (no scenario, no rate yet).
 struct HudState {
-  double force_N = 0.0;     // on the hand
-  double torque_Nmm = 0.0;  // on the hand
+  std::string instruction;                                        // the task in one line
+  double timeLeft_s = std::numeric_limits<double>::quiet_NaN();   // of the time limit; < 0: over
+  double distance_mm = std::numeric_limits<double>::quiet_NaN();  // the depth gauge: tip to surface
+  bool inReach = false;                                           // within the capture distance
+  double safeForce_N = std::numeric_limits<double>::quiet_NaN();  // the force bar's tick
+  double force_N = 0.0;                                           // on the hand
+  double torque_Nmm = 0.0;                                        // on the hand
   double hapticRate_Hz = std::numeric_limits<double>::quiet_NaN();
   double fps = std::numeric_limits<double>::quiet_NaN();
   double time_s = std::numeric_limits<double>::quiet_NaN();
@@ -78,7 +85,17 @@ class OrganView {
   void moveLattice(const Eigen::Matrix3Xd& nodes, int count);
   void showLattice(bool shown);
   bool latticeShown() const noexcept { return m_latticeShown; }
-  void setTool(const core::Pose& tip, bool closed);
+  // The tool at `tip`, its jaws closed or not. With cues (the tool free), the tip turns green
+  // within the capture distance and its shadow falls on the organ, darker and tighter the
+  // closer the tip; without, no shadow.
+  void setTool(const core::Pose& tip, bool closed, const ToolCues* cues = nullptr);
+  // The scenario's task (null: none) and the share of it done, 0..1 (NaN: none yet).
+  void setTask(const TaskMarker* task);
+  void setTaskProgress(double progress);
+  // One line in large type at the top of the view (empty: none), e.g. "too far: 11 mm".
+  void setMessage(const std::string& message);
+  // The end-of-session score card in the middle of the view (empty text: none).
+  void setScoreCard(const std::string& text);
   // The force on the hand [mN], drawn at the tool tip, 10 mm per N.
   void setForce(const Eigen::Vector3d& at_mm, const Eigen::Vector3d& force_mN);
   void setHud(const HudState& hud);

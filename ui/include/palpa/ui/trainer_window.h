@@ -33,4 +33,8 @@ inline constexpr const char* kTrainerControls =
 void runTrainerWindow(OrganView& view, PointerInput* input, const std::function<bool()>& frame,
                       double fps = 60.0);
 
+// Shows the view as it is (the score card, at the end of a session) until a key is pressed, the
+// window is closed, or `seconds` pass (0: no limit).
+void showUntilKey(OrganView& view, double seconds = 0.0);
+
 }  // namespace palpa::ui
