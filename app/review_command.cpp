@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -64,6 +65,12 @@ int runReview(const ReviewOptions& o) {
   ui::ReviewTimeline timeline(sampleTimes(scene.samples));
   ui::HudState hud;
   hud.scenario = scene.info.scenario;
+  // The task's overlays as the trainee saw them.
+  std::optional<TaskReplay> task;
+  if (scenario != nullptr) {
+    task.emplace(*scenario, mesh, tools.grasp.captureDistance_mm, scene.samples);
+  }
+  const TaskReplay* shownTask = task ? &*task : nullptr;
   const std::string label = "session " + std::to_string(o.session);
 
   if (json::parse(scene.info.parametersJson.empty() ? "{}" : scene.info.parametersJson)
@@ -85,7 +92,8 @@ int runReview(const ReviewOptions& o) {
     const std::vector<haptics::CapturedFrame> frames =
         haptics::captureReplay(bvh, tools, servo, scene.samples, device, ticks);
     OffscreenView out(options, mesh, o.view.lattice);
-    showFrame(out.view, out.scene, frames.front(), frames.front().sample, hud);
+    if (task) task->attach(out.view);
+    showFrame(out.view, out.scene, frames.front(), frames.front().sample, hud, shownTask, tick);
     out.view.saveImage(o.snapshot);
     std::printf("%s at %.3f s (sample %llu, %s): %s\n", label.c_str(), scene.samples[tick].time_s,
                 static_cast<unsigned long long>(tick), ui::stereoModeName(out.view.stereo()),
@@ -106,12 +114,13 @@ int runReview(const ReviewOptions& o) {
     const std::vector<haptics::CapturedFrame> frames =
         haptics::captureReplay(bvh, tools, servo, scene.samples, device, ticks);
     OffscreenView out(options, mesh, o.view.lattice);
+    if (task) task->attach(out.view);
     ui::ViewVideo video(out.view, o.video, o.fps);
     // One frame per step of session time, repeated where the samples have a gap.
     auto frame = frames.begin();
     for (const std::uint64_t tick : ticks) {
       while (frame + 1 != frames.end() && frame->tick < tick) ++frame;
-      showFrame(out.view, out.scene, *frame, frame->sample, hud);
+      showFrame(out.view, out.scene, *frame, frame->sample, hud, shownTask, frame->tick);
       video.addFrame();
     }
     video.finish();
@@ -136,6 +145,7 @@ int runReview(const ReviewOptions& o) {
   view.showLattice(o.view.lattice);
   ui::LatticeScene lattice(view, mesh);
   view.fitCamera();
+  if (task) task->attach(view);
   ui::ForceChart chart;
   std::vector<double> rendered, simulated;
   for (const core::ServoSample& s : scene.samples) {
@@ -157,7 +167,8 @@ int runReview(const ReviewOptions& o) {
   // force and the HUD of that sample itself.
   ui::runReviewWindow(view, chart, timeline, [&](double) {
     const std::size_t k = std::min(frames.size() - 1, timeline.index() / stride);
-    showFrame(view, lattice, frames[k], scene.samples[timeline.index()], hud);
+    showFrame(view, lattice, frames[k], scene.samples[timeline.index()], hud, shownTask,
+              timeline.index());
   });
   return 0;
 }

@@ -202,6 +202,7 @@ int runScore(const ScoreOptions& o) {
     source.device = info;
     source.samples = &samples;
     source.scenario = scenario.name;
+    source.task = &scenario;
     ui::ViewOptions view = viewOptions(o.view);
     keyFrames = writeKeyFrames(source, o.images, view, o.view.lattice);
     if (!o.quiet) {

@@ -3,6 +3,7 @@
 #include <Eigen/Geometry>
 #include <cmath>
 #include <filesystem>
+#include <optional>
 #include <system_error>
 #include <utility>
 
@@ -79,7 +80,8 @@ std::vector<KeyFrame> chooseKeyFrames(std::span<const core::ServoSample> samples
 }
 
 void showFrame(ui::OrganView& view, ui::LatticeScene& scene, const haptics::CapturedFrame& frame,
-               const core::ServoSample& s, ui::HudState hud) {
+               const core::ServoSample& s, ui::HudState hud, const TaskReplay* task,
+               std::size_t index) {
   if (frame.model != nullptr && frame.lattice.nodes > 0) {
     scene.show(frame.lattice, frame.model->lattice, frame.model->marked);
   } else {
@@ -88,7 +90,10 @@ void showFrame(ui::OrganView& view, ui::LatticeScene& scene, const haptics::Capt
   core::Pose tip;
   tip.position = positionOf(s);
   tip.orientation = orientationOf(s);
-  view.setTool(tip, s.tool == core::ToolState::Grasping || s.tool == core::ToolState::Building);
+  const ui::ToolCues cues = task != nullptr ? task->apply(index, view, hud) : ui::ToolCues{};
+  const bool free = s.tool == core::ToolState::Free || s.tool == core::ToolState::Relaxing;
+  view.setTool(tip, s.tool == core::ToolState::Grasping || s.tool == core::ToolState::Building,
+               task != nullptr && free ? &cues : nullptr);
   const Eigen::Vector3d force(s.force_mN[0], s.force_mN[1], s.force_mN[2]);
   const Eigen::Vector3d torque(s.torque_mNmm[0], s.torque_mNmm[1], s.torque_mNmm[2]);
   view.setForce(tip.position, force);
@@ -131,6 +136,12 @@ std::vector<std::string> writeKeyFrames(const ReplaySource& source, const std::s
   const std::vector<haptics::CapturedFrame> frames = haptics::captureReplay(
       *source.bvh, source.tools, source.servo, *source.samples, source.device, ticks);
   OffscreenView out(options, *source.mesh, lattice);
+  std::optional<TaskReplay> task;
+  if (source.task != nullptr) {
+    task.emplace(*source.task, *source.mesh, source.tools.grasp.captureDistance_mm,
+                 *source.samples);
+    task->attach(out.view);
+  }
   std::vector<std::string> paths;
   for (const KeyFrame& key : keys) {
     for (const haptics::CapturedFrame& frame : frames) {
@@ -138,7 +149,8 @@ std::vector<std::string> writeKeyFrames(const ReplaySource& source, const std::s
       ui::HudState hud;
       hud.scenario = source.scenario;
       hud.notice = key.name;
-      showFrame(out.view, out.scene, frame, frame.sample, hud);
+      showFrame(out.view, out.scene, frame, frame.sample, hud, task ? &*task : nullptr,
+                static_cast<std::size_t>(key.tick));
       const std::string path = (std::filesystem::path(dir) / (key.name + ".png")).string();
       out.view.saveImage(path);
       paths.push_back(path);

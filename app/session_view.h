@@ -12,6 +12,7 @@
 #include "palpa/haptics/servo_loop.h"
 #include "palpa/ui/lattice_scene.h"
 #include "palpa/ui/organ_view.h"
+#include "task_view.h"
 
 namespace palpa::app {
 
@@ -27,9 +28,11 @@ struct KeyFrame {
 std::vector<KeyFrame> chooseKeyFrames(std::span<const core::ServoSample> samples);
 
 // Puts a replayed tick on the view: the surface following the frame's lattice (or at rest),
-// and from `sample` the tool, the force on the hand, and the HUD with `hud`'s other fields.
+// and from `sample` the tool, the force on the hand, and the HUD with `hud`'s other fields;
+// with a task, its overlays as at samples[index] (`sample` itself, or the newest before it).
 void showFrame(ui::OrganView& view, ui::LatticeScene& scene, const haptics::CapturedFrame& frame,
-               const core::ServoSample& sample, ui::HudState hud);
+               const core::ServoSample& sample, ui::HudState hud, const TaskReplay* task = nullptr,
+               std::size_t index = 0);
 
 // An offscreen view of an organ for replayed frames, framed at rest.
 struct OffscreenView {
@@ -46,7 +49,8 @@ struct ReplaySource {
   haptics::ServoSettings servo;
   haptics::DeviceInfo device;
   const std::vector<core::ServoSample>* samples = nullptr;
-  std::string scenario;  // for the HUD
+  std::string scenario;                  // for the HUD
+  const data::Scenario* task = nullptr;  // its overlays, if given
 };
 // Creates the key frames' folder; throws LoadError naming it when that fails.
 void makeKeyFrameFolder(const std::string& dir);

@@ -90,4 +90,36 @@ std::string scoreCardText(const data::Scenario& scenario, const data::Score& sco
   return text;
 }
 
+TaskReplay::TaskReplay(const data::Scenario& scenario, const core::TriangleMesh& mesh,
+                       double capture_mm, std::span<const core::ServoSample> samples)
+    : m_scenario(scenario),
+      m_finder(mesh, capture_mm),
+      m_marker(taskMarker(scenario, m_finder)),
+      m_samples(samples),
+      m_instruction(taskInstruction(scenario)) {}
+
+void TaskReplay::attach(ui::OrganView& view) const {
+  view.setTask(&m_marker);
+}
+
+ui::ToolCues TaskReplay::apply(std::size_t index, ui::OrganView& view, ui::HudState& hud) const {
+  if (m_samples.empty()) return {};
+  index = std::min(index, m_samples.size() - 1);
+  const core::ServoSample& s = m_samples[index];
+  const std::span<const core::ServoSample> sofar = m_samples.first(index + 1);
+  const double progress =
+      data::metricValue(data::computeMetrics(sofar, m_scenario), "task_progress");
+  view.setTaskProgress(progress);
+  hud.instruction = m_instruction;
+  hud.timeLeft_s = m_scenario.timeLimit_s - (s.time_s - m_samples.front().time_s);
+  hud.safeForce_N = m_scenario.safeForce_mN / 1000.0;
+  hud.progress = progress;
+  if (s.tool != core::ToolState::Free && s.tool != core::ToolState::Relaxing) return {};
+  const ui::ToolCues cues =
+      m_finder.find(Eigen::Vector3d(s.position_mm[0], s.position_mm[1], s.position_mm[2]));
+  hud.distance_mm = cues.distance_mm;
+  hud.inReach = cues.inReach;
+  return cues;
+}
+
 }  // namespace palpa::app

@@ -1,6 +1,12 @@
 #pragma once
 
+#include <cstddef>
+#include <span>
 #include <string>
+
+#include "palpa/core/servo_sample.h"
+#include "palpa/core/triangle_mesh.h"
+#include "palpa/ui/organ_view.h"
 
 #include "palpa/data/metrics.h"
 #include "palpa/data/scenario.h"
@@ -17,5 +23,24 @@ std::string taskInstruction(const data::Scenario& scenario);
 // reason, as `palpa score` prints them; `closing` is its last line (e.g. "press any key").
 std::string scoreCardText(const data::Scenario& scenario, const data::Score& score,
                           const std::string& closing);
+
+// A recorded session's task on a replayed view, as the trainee saw it live: the marker, and at
+// each replayed sample the tool's cues, the instruction, the countdown, the safe-force bar and
+// the progress of the samples so far.
+class TaskReplay {
+ public:
+  TaskReplay(const data::Scenario& scenario, const core::TriangleMesh& mesh, double capture_mm,
+             std::span<const core::ServoSample> samples);
+  void attach(ui::OrganView& view) const;
+  // The HUD's task fields and the cues (the tool free) for samples[index]; the progress on view.
+  ui::ToolCues apply(std::size_t index, ui::OrganView& view, ui::HudState& hud) const;
+
+ private:
+  const data::Scenario& m_scenario;
+  ui::ToolCueFinder m_finder;
+  ui::TaskMarker m_marker;
+  std::span<const core::ServoSample> m_samples;
+  std::string m_instruction;
+};
 
 }  // namespace palpa::app

@@ -156,7 +156,8 @@ TEST_F(ViewCommands, SnapshotsAtRestAndMidPullDifferMostWhereThePullIs) {
       int d = 0;
       for (int c = 0; c < 3; ++c) d = std::max(d, std::abs(rest.at(x, y, c) - pulled.at(x, y, c)));
       if (d <= 8) continue;
-      if (y > rest.height * 0.8 && x < rest.width * 0.6) continue;  // the HUD's text
+      if (y > rest.height * 0.8 && x < rest.width * 0.6) continue;    // the HUD's text
+      if (y < rest.height * 0.12 && x < rest.width * 0.36) continue;  // the force bar
       ++changed;
       const bool below = y < rest.height * 0.45;
       if (d > 48) ++(below ? strongBelow : strongAbove);
@@ -251,7 +252,7 @@ TEST_F(ViewCommands, MouseSessionRecordsItsDeviceAndReplaysThroughIt) {
 
 TEST_F(ViewCommands, KeyFramesWithoutTheLatticeAndABadSnapshotPathLosesNothing) {
   const Result r =
-      run("score --scenario liver_pull_twist --trainee k --quiet --size 320x256 "
+      run("score --scenario liver_pull_twist --trainee k --quiet --size 640x512 "
           "--no-lattice --db " +
           path("k.db") + " --images " + path("frames"));
   ASSERT_EQ(r.exitCode, 0) << r.output;
@@ -264,6 +265,25 @@ TEST_F(ViewCommands, KeyFramesWithoutTheLatticeAndABadSnapshotPathLosesNothing) 
     }
   }
   EXPECT_LT(cyan, 5);
+  // The task's overlays are in the report's frames as in the trainer: the target's yellow
+  // marker and ring, and the twist's arc filling in green once the tissue has turned (the
+  // force bar's green, bottom left, left out).
+  const Png rest = readPng(path("frames/rest.png"));
+  auto count = [](const Png& p, auto&& is) {
+    int n = 0;
+    for (int y = 0; y < p.height; ++y) {
+      for (int x = 0; x < p.width; ++x) {
+        if (y < p.height * 0.12 && x < p.width * 0.36) continue;
+        n += is(&p.rgb[3 * (y * p.width + x)]);
+      }
+    }
+    return n;
+  };
+  auto yellow = [](const unsigned char* c) { return c[0] > 200 && c[1] > 170 && c[2] < 90; };
+  auto green = [](const unsigned char* c) { return c[1] > 200 && c[0] < 120 && c[2] < 140; };
+  EXPECT_GT(count(rest, yellow), 60);
+  EXPECT_GT(count(twisted, yellow), 60);
+  EXPECT_GT(count(twisted, green), count(rest, green) + 40);
   // A snapshot that cannot be written fails before a session is begun.
   const Result bad =
       run("train --device script --scenario sphere_retract --trainee t --size "
