@@ -108,22 +108,39 @@ struct ImplicitShape {
 
 // Liver: a large right lobe (-x) and a smaller left lobe tapering to the left (+x) in two
 // ellipsoids, blended into one; the inferior (visceral) face flattened by a plane that faces
-// down and slightly back, the superior face the right lobe's dome.
+// down and slightly back, the superior face the right lobe's dome. The landmarks a surgeon
+// finds it by (Gray's Anatomy): between the lobes, the falciform ligament's line over the
+// anterior face (+z, the surgeon's side) and the umbilical notch it ends in at the inferior
+// border (-y); on the underside (-z), the gallbladder fossa under the right lobe near that
+// border, and the caudate lobe standing out behind it, cranially (+y). Each stays inside the
+// lobes' box, so the organ keeps its size and its centre, and the right lobe's dome (where the
+// scenarios grasp) is untouched.
 ImplicitShape liverShape() {
   static const Ellipsoid rightLobe{{-32.0, 0.0, 0.0}, {70.0, 80.0, 52.0}};
   static const Ellipsoid leftLobe{{30.0, 18.0, 8.0}, {48.0, 44.0, 34.0}};
   static const Ellipsoid leftTip{{70.0, 28.0, 8.0}, {36.0, 24.0, 14.0}};
+  static const Ellipsoid caudateLobe{{0.0, 40.0, -36.0}, {20.0, 17.0, 12.0}};
+  static const Ellipsoid umbilicalNotch{{8.0, -54.0, 36.0}, {9.0, 16.0, 15.0}};
+  static const Ellipsoid falciformGroove{{8.0, -6.0, 50.0}, {5.0, 66.0, 12.0}};
+  static const Ellipsoid gallbladderFossa{{-12.0, -36.0, -47.0}, {16.0, 36.0, 15.0}};
   // Unit normal pointing out of the kept part (down and back), and the plane's offset [mm].
   static const Eigen::Vector3d visceralNormal = Eigen::Vector3d(0.0, -1.0, -0.35).normalized();
   constexpr double visceralOffset = 62.0;
-  constexpr double lobeBlend = 30.0;  // [mm], the width of the saddle between the lobes
-  constexpr double tipBlend = 20.0;   // [mm]
-  constexpr double cutBlend = 12.0;   // [mm], rounds the inferior border
+  constexpr double lobeBlend = 30.0;     // [mm], the width of the saddle between the lobes
+  constexpr double tipBlend = 20.0;      // [mm]
+  constexpr double cutBlend = 12.0;      // [mm], rounds the inferior border
+  constexpr double caudateBlend = 10.0;  // [mm]
+  constexpr double notchBlend = 6.0;     // [mm], rounds the notch's and the fossa's lips
+  constexpr double grooveBlend = 4.0;    // [mm]
   ImplicitShape shape;
   shape.value = [](const Eigen::Vector3d& p) {
     double d = smoothMin(rightLobe.value(p), leftLobe.value(p), lobeBlend);
     d = smoothMin(d, leftTip.value(p), tipBlend);
-    return smoothMax(d, p.dot(visceralNormal) - visceralOffset, cutBlend);
+    d = smoothMax(d, p.dot(visceralNormal) - visceralOffset, cutBlend);
+    d = smoothMin(d, caudateLobe.value(p), caudateBlend);
+    d = smoothMax(d, -umbilicalNotch.value(p), notchBlend);
+    d = smoothMax(d, -gallbladderFossa.value(p), notchBlend);
+    return smoothMax(d, -falciformGroove.value(p), grooveBlend);
   };
   shape.bounds = rightLobe.box().extend(leftLobe.box()).extend(leftTip.box());
   // A blend lowers the value by at most k/4, so the union grows by about that; k/2 leaves
@@ -264,7 +281,10 @@ struct Entry {
 // The voxel sizes give about 3,000-12,000 triangles each (the tests check the count).
 const std::array<Entry, 4>& catalog() {
   static const std::array<Entry, 4> entries{{
-      {{"liver", "liver: right and tapering left lobe, dome above, flat visceral face", 4.5},
+      {{"liver",
+        "liver: right and tapering left lobe, falciform line and notch, gallbladder fossa, "
+        "caudate lobe",
+        4.5},
        &liverShape},
       {{"kidney", "kidney: a 110 mm bean with the hilum on the medial side", 2.0}, &kidneyShape},
       {{"gallbladder", "gallbladder: a 90 mm pear-shaped sac tapering to the neck", 1.5},

@@ -183,6 +183,32 @@ TEST(ProceduralOrgans, ShapesHaveTheirAnatomicalFeatures) {
       if (p.z() < -20.0) lowestBack = std::min(lowestBack, p.y());
     }
     EXPECT_GT(lowestBack, lowestFront + 5.0);
+    // The landmarks, as the surface's height over columns of the mesh (centred on its box,
+    // mm): the extreme z, or y, of the vertices within 2.5 mm of a vertical (or horizontal)
+    // line, against the mean of its two neighbours 6 to 22 mm away on either side.
+    auto extreme = [&liver](double x, double y, double z0, double z1, int axis, bool lowest) {
+      double best = lowest ? 1e9 : -1e9;
+      for (int v = 0; v < liver.vertexCount(); ++v) {
+        const Eigen::Vector3d p = liver.vertex(v);
+        if (std::abs(p.x() - x) >= 2.5) continue;
+        if (axis == 2 ? std::abs(p.y() - y) >= 2.5 : p.z() < z0 || p.z() > z1) continue;
+        best = lowest ? std::min(best, p[axis]) : std::max(best, p[axis]);
+      }
+      return best;
+    };
+    auto top = [&](double x, double y) { return extreme(x, y, 0.0, 0.0, 2, false); };
+    auto bottom = [&](double x, double y) { return extreme(x, y, 0.0, 0.0, 2, true); };
+    auto front = [&](double x) { return extreme(x, 0.0, 25.0, 45.0, 1, true); };
+    // The falciform ligament's line: a groove over the anterior face between the lobes.
+    for (const double y : {-10.0, 10.0}) {
+      EXPECT_LT(top(6.0, y), 0.5 * (top(0.0, y) + top(12.0, y)) - 4.0) << "y " << y;
+    }
+    // The umbilical notch: the inferior border set back where the groove meets it.
+    EXPECT_GT(front(6.0), 0.5 * (front(0.0) + front(12.0)) + 3.0);
+    // The gallbladder fossa: the underside of the right lobe hollowed near the border.
+    EXPECT_GT(bottom(-14.0, -41.0), 0.5 * (bottom(-34.0, -41.0) + bottom(6.0, -41.0)) + 5.0);
+    // The caudate lobe: it stands out of the underside behind the fossa.
+    EXPECT_LT(bottom(-2.0, 35.0), 0.5 * (bottom(-24.0, 35.0) + bottom(20.0, 35.0)) - 3.0);
   }
   // Kidney: the hilum notches the medial (+x) border at mid-height.
   {

@@ -20,7 +20,9 @@
 #include <vtkSphereSource.h>
 #include <vtkTextActor.h>
 #include <vtkTextProperty.h>
+#include <vtkUnsignedCharArray.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -66,6 +68,24 @@ void setMatrix(vtkMatrix4x4* m, const Eigen::Matrix3d& r, const Eigen::Vector3d&
 }
 
 }  // namespace
+
+Eigen::Vector3d fleshColour(const Eigen::Vector3d& p) {
+  // Two octaves of smooth pseudo-noise, sums of plane waves in directions that share no
+  // period: blotches about 30 mm across (+-12% brightness) and a 7 mm mottle (+-6%), the darker
+  // parts a little bluer, as perfused tissue looks.
+  const double coarse =
+      (std::sin(0.21 * p.x() + 0.13 * p.y() + 0.7) + std::sin(0.17 * p.y() - 0.11 * p.z() + 1.9) +
+       std::sin(0.19 * p.z() + 0.09 * p.x() + 4.1)) /
+      3.0;
+  const double fine =
+      (std::sin(0.93 * p.x() - 0.41 * p.z() + 0.3) + std::sin(0.87 * p.y() + 0.52 * p.x() + 2.2) +
+       std::sin(0.91 * p.z() + 0.47 * p.y() + 5.0)) /
+      3.0;
+  const double light = 1.0 + 0.12 * coarse + 0.06 * fine;
+  return {std::clamp(kFlesh[0] * light, 0.0, 1.0),
+          std::clamp(kFlesh[1] * light * (1.0 - 0.04 * coarse), 0.0, 1.0),
+          std::clamp(kFlesh[2] * light * (1.0 - 0.02 * coarse), 0.0, 1.0)};
+}
 
 LatticeOverlay makeLatticeOverlay(const core::Lattice& lattice) {
   LatticeOverlay overlay;
@@ -190,6 +210,8 @@ OrganView::OrganView(const ViewOptions& options)
   v.surface->GetPointData()->SetNormals(v.surfaceNormals);
   vtkNew<vtkPolyDataMapper> organMapper;
   organMapper->SetInputData(v.surface);
+  organMapper->SetColorModeToDirectScalars();
+  organMapper->ScalarVisibilityOn();
   v.organ->SetMapper(organMapper);
   vtkProperty* flesh = v.organ->GetProperty();
   flesh->SetInterpolationToGouraud();
@@ -371,6 +393,16 @@ void OrganView::setSurface(const core::TriangleMesh& topology, const Eigen::Matr
     polys->InsertNextCell(3, ids);
   }
   v.surface->SetPolys(polys);
+  // The flesh's mottling, fixed to the tissue where it lies now, so that it moves with it.
+  vtkNew<vtkUnsignedCharArray> colours;
+  colours->SetNumberOfComponents(3);
+  colours->SetName("Colors");
+  colours->SetNumberOfTuples(positions.cols());
+  for (Eigen::Index i = 0; i < positions.cols(); ++i) {
+    const Eigen::Vector3d c = fleshColour(positions.col(i));
+    colours->SetTuple3(i, 255.0 * c.x(), 255.0 * c.y(), 255.0 * c.z());
+  }
+  v.surface->GetPointData()->SetScalars(colours);
   if (v.restMin == v.restMax) {
     v.restMin = positions.rowwise().minCoeff();
     v.restMax = positions.rowwise().maxCoeff();

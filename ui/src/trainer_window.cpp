@@ -10,6 +10,7 @@
 #include <vtkRenderWindowInteractor.h>
 #include <vtkRenderer.h>
 
+#include <chrono>
 #include <cmath>
 #include <string>
 
@@ -165,17 +166,25 @@ void runTrainerWindow(OrganView& view, PointerInput* input, const std::function<
 
 namespace {
 
-// Any key or button ends the wait; the camera stays where the session left it.
+// Any key or button ends the wait, but not in its first second: a key still held from the
+// session (space grasps, and repeats while held) must not close the card before it is read.
 class CardStyle : public vtkInteractorStyle {
  public:
   static CardStyle* New();
   vtkTypeMacro(CardStyle, vtkInteractorStyle)
 
       void OnKeyPress() override {
+    close();
+  }
+  void OnLeftButtonDown() override { close(); }
+  void OnChar() override {}
+
+ private:
+  void close() {
+    if (std::chrono::steady_clock::now() - m_shown < std::chrono::seconds(1)) return;
     GetInteractor()->TerminateApp();
   }
-  void OnLeftButtonDown() override { GetInteractor()->TerminateApp(); }
-  void OnChar() override {}
+  std::chrono::steady_clock::time_point m_shown = std::chrono::steady_clock::now();
 };
 vtkStandardNewMacro(CardStyle);
 

@@ -43,6 +43,10 @@ struct LatticeOverlay {
 };
 LatticeOverlay makeLatticeOverlay(const core::Lattice& lattice);
 
+// The organ's colour at rest point p [mm]: the flesh with a mild mottling that the surface
+// carries as it moves, so that its motion shows (RGB in [0, 1]).
+Eigen::Vector3d fleshColour(const Eigen::Vector3d& p);
+
 // What the HUD prints. NaN hides a field (no scenario, no rate yet).
 struct HudState {
   std::string instruction;                                        // the task in one line
