@@ -92,6 +92,7 @@ int runReview(const ReviewOptions& o) {
     const std::vector<haptics::CapturedFrame> frames =
         haptics::captureReplay(bvh, tools, servo, scene.samples, device, ticks);
     OffscreenView out(options, mesh, o.view.lattice);
+    showSupport(out.view, tools);
     if (task) task->attach(out.view);
     showFrame(out.view, out.scene, frames.front(), frames.front().sample, hud, shownTask, tick);
     out.view.saveImage(o.snapshot);
@@ -114,6 +115,7 @@ int runReview(const ReviewOptions& o) {
     const std::vector<haptics::CapturedFrame> frames =
         haptics::captureReplay(bvh, tools, servo, scene.samples, device, ticks);
     OffscreenView out(options, mesh, o.view.lattice);
+    showSupport(out.view, tools);
     if (task) task->attach(out.view);
     ui::ViewVideo video(out.view, o.video, o.fps);
     // One frame per step of session time, repeated where the samples have a gap.
@@ -145,6 +147,7 @@ int runReview(const ReviewOptions& o) {
   view.showLattice(o.view.lattice);
   ui::LatticeScene lattice(view, mesh);
   view.fitCamera();
+  showSupport(view, tools);
   if (task) task->attach(view);
   ui::ForceChart chart;
   std::vector<double> rendered, simulated;

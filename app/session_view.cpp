@@ -3,6 +3,7 @@
 #include <Eigen/Geometry>
 #include <cmath>
 #include <filesystem>
+#include <limits>
 #include <optional>
 #include <system_error>
 #include <utility>
@@ -104,6 +105,11 @@ void showFrame(ui::OrganView& view, ui::LatticeScene& scene, const haptics::Capt
   view.setHud(hud);
 }
 
+void showSupport(ui::OrganView& view, const haptics::ToolSettings& tools) {
+  const core::Support& support = tools.grasp.support;
+  view.setSupport(support.below ? support.z_mm : std::numeric_limits<double>::quiet_NaN());
+}
+
 namespace {
 
 ui::ViewOptions offscreen(ui::ViewOptions options) {
@@ -136,6 +142,7 @@ std::vector<std::string> writeKeyFrames(const ReplaySource& source, const std::s
   const std::vector<haptics::CapturedFrame> frames = haptics::captureReplay(
       *source.bvh, source.tools, source.servo, *source.samples, source.device, ticks);
   OffscreenView out(options, *source.mesh, lattice);
+  showSupport(out.view, source.tools);
   std::optional<TaskReplay> task;
   if (source.task != nullptr) {
     task.emplace(*source.task, *source.mesh, source.tools.grasp.captureDistance_mm,

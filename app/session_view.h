@@ -34,6 +34,9 @@ void showFrame(ui::OrganView& view, ui::LatticeScene& scene, const haptics::Capt
                const core::ServoSample& sample, ui::HudState hud, const TaskReplay* task = nullptr,
                std::size_t index = 0);
 
+// The tray under the organ at its support's height, where the tools glue it there.
+void showSupport(ui::OrganView& view, const haptics::ToolSettings& tools);
+
 // An offscreen view of an organ for replayed frames, framed at rest.
 struct OffscreenView {
   OffscreenView(ui::ViewOptions options, const core::TriangleMesh& mesh, bool lattice = true);

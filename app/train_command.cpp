@@ -37,6 +37,7 @@
 #include "palpa/ui/trainer_window.h"
 #include "session_finish.h"
 #include "session_scene.h"
+#include "session_view.h"
 #include "task_view.h"
 #include "view_options.h"
 
@@ -175,6 +176,7 @@ int runTrain(const TrainOptions& o) {
   view.showLattice(o.view.lattice);
   ui::LatticeScene scene(view, mesh);
   view.fitCamera();
+  showSupport(view, tools);
   // Where the tool is against the organ, and the task drawn on it.
   const ui::ToolCueFinder cueFinder(mesh, tools.grasp.captureDistance_mm);
   std::optional<ui::TaskMarker> marker;

@@ -5,6 +5,7 @@
 
 #include <Eigen/Geometry>
 #include <cmath>
+#include <limits>
 #include <string>
 #include <utility>
 
@@ -232,6 +233,30 @@ TEST(TrainerCues, TheMessageAndTheScoreCardShowAndClear) {
   EXPECT_GT(plain.at(cx, cy, 0), 150);
   v.setScoreCard("");
   EXPECT_GT(grab(v).at(cx, cy, 0), 150);
+}
+
+TEST(TrainerCues, TheTrayLiesAtTheSupportsHeight) {
+  CueScene c(core::makeSphere(45.0, 16));
+  OrganView& v = c.v;
+  const Image plain = grab(v);
+  v.setSupport(-40.0);
+  const Image tray = grab(v);
+  // In front of the sphere's foot, on the tray's plane, the view turns from the background's
+  // blue-grey to the tray's grey, and back when the tray is taken away.
+  auto pixel = [&](const Image& im, const Eigen::Vector3d& p) {
+    const Eigen::Vector2d q = project(v, p);
+    const int x = static_cast<int>(std::lround(q.x())), y = static_cast<int>(std::lround(q.y()));
+    EXPECT_TRUE(x >= 0 && x < im.width && y >= 0 && y < im.height) << x << ", " << y;
+    if (x < 0 || x >= im.width || y < 0 || y >= im.height) return Eigen::Vector3i(-1, -1, -1);
+    return Eigen::Vector3i(im.at(x, y, 0), im.at(x, y, 1), im.at(x, y, 2));
+  };
+  const Eigen::Vector3d onTray(25.0, -35.0, -40.0);
+  const Eigen::Vector3i before = pixel(plain, onTray), after = pixel(tray, onTray);
+  EXPECT_GT((after - before).cwiseAbs().maxCoeff(), 10)
+      << before.transpose() << " / " << after.transpose();
+  EXPECT_LT(std::abs(after.x() - after.z()), 25) << after.transpose();  // grey, not blue
+  v.setSupport(std::numeric_limits<double>::quiet_NaN());
+  EXPECT_EQ(pixel(grab(v), onTray), before);
 }
 
 }  // namespace

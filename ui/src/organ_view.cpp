@@ -178,6 +178,8 @@ struct OrganView::Impl {
   vtkNew<vtkActor> shadow, penumbra;
   vtkNew<vtkMatrix4x4> shadowMatrix, penumbraMatrix;
   vtkNew<vtkTextActor> message, card;
+  vtkNew<vtkActor> tray;
+  vtkNew<vtkPoints> trayPoints;
   std::unique_ptr<TaskOverlay> task;
   std::unique_ptr<ForceBar> forceBar;
   bool haveLattice = false;
@@ -300,6 +302,21 @@ OrganView::OrganView(const ViewOptions& options)
   }
   v.shadow->SetUserMatrix(v.shadowMatrix);
   v.penumbra->SetUserMatrix(v.penumbraMatrix);
+
+  vtkNew<vtkPolyData> trayQuad;
+  vtkNew<vtkCellArray> trayCell;
+  const vtkIdType trayIds[4] = {0, 1, 2, 3};
+  trayCell->InsertNextCell(4, trayIds);
+  v.trayPoints->SetNumberOfPoints(4);
+  trayQuad->SetPoints(v.trayPoints);
+  trayQuad->SetPolys(trayCell);
+  vtkNew<vtkPolyDataMapper> trayMapper;
+  trayMapper->SetInputData(trayQuad);
+  v.tray->SetMapper(trayMapper);
+  v.tray->GetProperty()->SetColor(0.32, 0.35, 0.38);  // a steel tray's grey
+  v.tray->GetProperty()->SetSpecular(0.2);
+  v.tray->VisibilityOff();
+  v.renderer->AddActor(v.tray);
 
   v.task = std::make_unique<TaskOverlay>(v.overlay);
   const int fontSize = std::max(12, options.height / 56);
@@ -509,6 +526,23 @@ void OrganView::setMessage(const std::string& message) {
   Impl& v = *m_impl;
   v.message->SetVisibility(message.empty() ? 0 : 1);
   v.message->SetInput(message.empty() ? " " : message.c_str());
+}
+
+void OrganView::setSupport(double z_mm) {
+  Impl& v = *m_impl;
+  const bool shown = std::isfinite(z_mm) && v.restMin != v.restMax;
+  v.tray->SetVisibility(shown ? 1 : 0);
+  if (!shown) return;
+  // Half as wide again as the organ each way.
+  const Eigen::Vector3d centre = 0.5 * (v.restMin + v.restMax);
+  const Eigen::Vector3d half = 0.75 * (v.restMax - v.restMin);
+  const double x0 = centre.x() - half.x(), x1 = centre.x() + half.x();
+  const double y0 = centre.y() - half.y(), y1 = centre.y() + half.y();
+  v.trayPoints->SetPoint(0, x0, y0, z_mm);
+  v.trayPoints->SetPoint(1, x1, y0, z_mm);
+  v.trayPoints->SetPoint(2, x1, y1, z_mm);
+  v.trayPoints->SetPoint(3, x0, y1, z_mm);
+  v.trayPoints->Modified();
 }
 
 void OrganView::setScoreCard(const std::string& text) {

@@ -98,6 +98,9 @@ class OrganView {
   void setTaskProgress(double progress);
   // One line in large type at the top of the view (empty: none), e.g. "too far: 11 mm".
   void setMessage(const std::string& message);
+  // The tray the organ rests in, at the height below which its surface is glued [mm] (NaN:
+  // none): a plane under it, so that how the organ is held shows.
+  void setSupport(double z_mm);
   // The end-of-session score card in the middle of the view (empty text: none).
   void setScoreCard(const std::string& text);
   // The force on the hand [mN], drawn at the tool tip, 10 mm per N.
