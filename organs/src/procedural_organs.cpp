@@ -234,7 +234,8 @@ ImplicitShape tubeShape(const std::vector<TubeNode>& nodes, double blend) {
 }
 
 // Gallbladder: a pear-shaped sac, 90 mm from the fundus (-x, 35 mm across) to the neck (+x,
-// 12 mm across), along a centreline that bows 5 mm upward (+y).
+// 12 mm across), along a centreline that bows 5 mm upward (+y), with Hartmann's pouch, the
+// bulge of the infundibulum below the neck (-y) that a surgeon grasps to retract it.
 ImplicitShape gallbladderShape() {
   constexpr double fundusRadius = 17.5;                         // [mm]
   constexpr double neckRadius = 6.0;                            // [mm]
@@ -251,13 +252,23 @@ ImplicitShape gallbladderShape() {
     const double y = sagitta * (1.0 - 4.0 * (s - 0.5) * (s - 0.5));  // a parabolic bow
     nodes.push_back({Eigen::Vector3d(x, y, 0.0), radius});
   }
-  return tubeShape(nodes, 2.0);
+  static const Ellipsoid hartmannsPouch{{20.0, -3.0, 0.0}, {10.0, 8.5, 8.0}};
+  constexpr double pouchBlend = 5.0;  // [mm]
+  ImplicitShape sac = tubeShape(nodes, 2.0);
+  ImplicitShape shape;
+  shape.value = [tube = sac.value](const Eigen::Vector3d& p) {
+    return smoothMin(tube(p), hartmannsPouch.value(p), pouchBlend);
+  };
+  shape.bounds = sac.bounds.extend(hartmannsPouch.box());
+  return shape;
 }
 
 // Stomach: a solid J in the frontal (x-y) plane. The fundus and body descend on the left (the
 // greater curvature's side), the lower body turns right into the antrum, which rises to the
 // pylorus; the lumen is not modelled. The tube narrows from 62 mm at the fundus and body to
-// 22 mm at the pylorus.
+// 22 mm at the pylorus, whose sphincter is a waist of 16 mm before the duodenal bulb; the
+// lesser curvature (the J's inside) is notched at the angular incisure, where the body turns
+// into the antrum.
 ImplicitShape stomachShape() {
   const std::vector<TubeNode> nodes{
       {{-10.0, 118.0, 0.0}, 30.0},  // fundus
@@ -268,9 +279,18 @@ ImplicitShape stomachShape() {
       {{8.0, -78.0, 0.0}, 20.0},    // antrum, the J's bottom
       {{28.0, -82.0, 0.0}, 15.0},   //
       {{39.0, -64.0, 0.0}, 12.0},   //
-      {{41.0, -44.0, 0.0}, 11.0},   // pylorus
+      {{41.0, -46.0, 0.0}, 8.0},    // pylorus
+      {{41.0, -36.0, 0.0}, 11.0},   // the duodenal bulb's start
   };
-  return tubeShape(nodes, 2.0);
+  static const Ellipsoid incisure{{22.0, -46.0, 0.0}, {9.0, 9.0, 40.0}};
+  constexpr double incisureBlend = 6.0;  // [mm]
+  ImplicitShape tube = tubeShape(nodes, 2.0);
+  ImplicitShape shape;
+  shape.value = [body = tube.value](const Eigen::Vector3d& p) {
+    return smoothMax(body(p), -incisure.value(p), incisureBlend);
+  };
+  shape.bounds = tube.bounds;
+  return shape;
 }
 
 struct Entry {
@@ -287,9 +307,10 @@ const std::array<Entry, 4>& catalog() {
         4.5},
        &liverShape},
       {{"kidney", "kidney: a 110 mm bean with the hilum on the medial side", 2.0}, &kidneyShape},
-      {{"gallbladder", "gallbladder: a 90 mm pear-shaped sac tapering to the neck", 1.5},
+      {{"gallbladder",
+        "gallbladder: a 90 mm pear-shaped sac tapering to the neck, Hartmann's pouch", 1.5},
        &gallbladderShape},
-      {{"stomach", "stomach: a solid 250 mm J from the fundus to the pylorus", 3.75},
+      {{"stomach", "stomach: a solid 250 mm J, fundus to pylorus, angular incisure", 3.75},
        &stomachShape},
   }};
   return entries;

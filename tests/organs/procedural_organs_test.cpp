@@ -237,6 +237,15 @@ TEST(ProceduralOrgans, ShapesHaveTheirAnatomicalFeatures) {
     }
     EXPECT_NEAR(fundus.sizes().z(), 35.0, 3.0);
     EXPECT_NEAR(neck.sizes().z(), 12.0, 2.0);
+    // Hartmann's pouch bulges below (-y) the infundibulum, 19 mm from the neck's end.
+    auto lowest = [&gb](double x) {
+      double y = 1e9;
+      for (int v = 0; v < gb.vertexCount(); ++v) {
+        if (std::abs(gb.vertex(v).x() - x) < 1.5) y = std::min(y, gb.vertex(v).y());
+      }
+      return y;
+    };
+    EXPECT_LT(lowest(xMax - 19.0), 0.5 * (lowest(xMax - 33.0) + lowest(xMax - 7.0)) - 2.5);
   }
   // Stomach: a J, its lowest part lies right of the fundus and the hook's end rises again.
   {
@@ -258,6 +267,21 @@ TEST(ProceduralOrgans, ShapesHaveTheirAnatomicalFeatures) {
     bottom /= bottomCount;
     EXPECT_GT(bottom.x() - top.x(), 15.0);
     EXPECT_GT(yAtRightEnd, box.min().y() + 20.0);
+    // The pyloric sphincter: a waist in the rising hook (x > 25 mm), thinner than the antrum
+    // below it and the duodenal bulb above.
+    auto thickness = [&](double y) {
+      double lo = 1e9, hi = -1e9;
+      for (int v = 0; v < stomach.vertexCount(); ++v) {
+        const Eigen::Vector3d p = stomach.vertex(v);
+        if (p.x() <= 25.0 || std::abs(p.y() - y) >= 1.5) continue;
+        lo = std::min(lo, p.z());
+        hi = std::max(hi, p.z());
+      }
+      return hi - lo;
+    };
+    const double pylorus = box.min().y() + 53.5;
+    EXPECT_LT(thickness(pylorus),
+              std::min(thickness(pylorus - 14.0), thickness(pylorus + 10.0)) - 4.0);
   }
 }
 
