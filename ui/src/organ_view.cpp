@@ -313,8 +313,10 @@ OrganView::OrganView(const ViewOptions& options)
   vtkNew<vtkPolyDataMapper> trayMapper;
   trayMapper->SetInputData(trayQuad);
   v.tray->SetMapper(trayMapper);
-  v.tray->GetProperty()->SetColor(0.32, 0.35, 0.38);  // a steel tray's grey
-  v.tray->GetProperty()->SetSpecular(0.2);
+  // A steel tray's grey, unlit: llvmpipe shades every fragment of a lit plane this size, which
+  // cost 14% of the frame rate at 1280 x 1024.
+  v.tray->GetProperty()->SetColor(0.30, 0.32, 0.35);
+  v.tray->GetProperty()->LightingOff();
   v.tray->VisibilityOff();
   v.renderer->AddActor(v.tray);
 
@@ -533,9 +535,9 @@ void OrganView::setSupport(double z_mm) {
   const bool shown = std::isfinite(z_mm) && v.restMin != v.restMax;
   v.tray->SetVisibility(shown ? 1 : 0);
   if (!shown) return;
-  // Half as wide again as the organ each way.
+  // A fifth wider than the organ each way.
   const Eigen::Vector3d centre = 0.5 * (v.restMin + v.restMax);
-  const Eigen::Vector3d half = 0.75 * (v.restMax - v.restMin);
+  const Eigen::Vector3d half = 0.6 * (v.restMax - v.restMin);
   const double x0 = centre.x() - half.x(), x1 = centre.x() + half.x();
   const double y0 = centre.y() - half.y(), y1 = centre.y() + half.y();
   v.trayPoints->SetPoint(0, x0, y0, z_mm);
