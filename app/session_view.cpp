@@ -100,6 +100,8 @@ void showFrame(ui::OrganView& view, ui::LatticeScene& scene, const haptics::Capt
   view.setForce(tip.position, force);
   hud.force_N = 1e-3 * force.norm();
   hud.torque_Nmm = 1e-3 * torque.norm();
+  hud.tissueForce_N =
+      1e-3 * Eigen::Vector3d(s.simForce_mN[0], s.simForce_mN[1], s.simForce_mN[2]).norm();
   hud.time_s = s.time_s;
   hud.tool = core::toolStateName(s.tool);
   view.setHud(hud);

@@ -29,7 +29,8 @@ std::vector<KeyFrame> chooseKeyFrames(std::span<const core::ServoSample> samples
 
 // Puts a replayed tick on the view: the surface following the frame's lattice (or at rest),
 // and from `sample` the tool, the force on the hand, and the HUD with `hud`'s other fields;
-// with a task, its overlays as at samples[index] (`sample` itself, or the newest before it).
+// with a task, its progress, countdown and (the recorded tool free) cues from the recorded
+// samples[index], the sample the frame replays.
 void showFrame(ui::OrganView& view, ui::LatticeScene& scene, const haptics::CapturedFrame& frame,
                const core::ServoSample& sample, ui::HudState hud, const TaskReplay* task = nullptr,
                std::size_t index = 0);

@@ -96,6 +96,7 @@ TaskReplay::TaskReplay(const data::Scenario& scenario, const core::TriangleMesh&
       m_finder(mesh, capture_mm),
       m_marker(taskMarker(scenario, m_finder)),
       m_samples(samples),
+      m_progress(data::taskProgressSoFar(samples, scenario.task)),
       m_instruction(taskInstruction(scenario)) {}
 
 void TaskReplay::attach(ui::OrganView& view) const {
@@ -106,9 +107,7 @@ ui::ToolCues TaskReplay::apply(std::size_t index, ui::OrganView& view, ui::HudSt
   if (m_samples.empty()) return {};
   index = std::min(index, m_samples.size() - 1);
   const core::ServoSample& s = m_samples[index];
-  const std::span<const core::ServoSample> sofar = m_samples.first(index + 1);
-  const double progress =
-      data::metricValue(data::computeMetrics(sofar, m_scenario), "task_progress");
+  const double progress = m_progress[index];
   view.setTaskProgress(progress);
   hud.instruction = m_instruction;
   hud.timeLeft_s = m_scenario.timeLimit_s - (s.time_s - m_samples.front().time_s);

@@ -3,6 +3,7 @@
 #include <cstddef>
 #include <span>
 #include <string>
+#include <vector>
 
 #include "palpa/core/servo_sample.h"
 #include "palpa/core/triangle_mesh.h"
@@ -29,8 +30,11 @@ std::string scoreCardText(const data::Scenario& scenario, const data::Score& sco
 // the progress of the samples so far.
 class TaskReplay {
  public:
+  // Keeps references to the scenario and the samples, which must outlive it.
   TaskReplay(const data::Scenario& scenario, const core::TriangleMesh& mesh, double capture_mm,
              std::span<const core::ServoSample> samples);
+  TaskReplay(data::Scenario&&, const core::TriangleMesh&, double,
+             std::span<const core::ServoSample>) = delete;
   void attach(ui::OrganView& view) const;
   // The HUD's task fields and the cues (the tool free) for samples[index]; the progress on view.
   ui::ToolCues apply(std::size_t index, ui::OrganView& view, ui::HudState& hud) const;
@@ -40,6 +44,7 @@ class TaskReplay {
   ui::ToolCueFinder m_finder;
   ui::TaskMarker m_marker;
   std::span<const core::ServoSample> m_samples;
+  std::vector<double> m_progress;  // task_progress of samples[0..k], #samples
   std::string m_instruction;
 };
 

@@ -326,6 +326,7 @@ int runTrain(const TrainOptions& o) {
       hud.inReach = cues.inReach;
     }
     hud.force_N = 1e-3 * norm3(s.force_mN);
+    hud.tissueForce_N = 1e-3 * norm3(s.simForce_mN);
     hud.torque_Nmm = 1e-3 * norm3(s.torque_mNmm);
     hud.hapticRate_Hz = rate;
     hud.fps = fps;
@@ -384,8 +385,6 @@ int runTrain(const TrainOptions& o) {
     }
   }
   loop.stop();
-  std::signal(SIGINT, SIG_DFL);
-  std::signal(SIGTERM, SIG_DFL);
   const double wall_s = std::chrono::duration<double>(Clock::now() - began).count();
   const haptics::ServoStats stats = loop.stats();
   // The first frame's time includes the set-up; leave it out of the frame statistics.
@@ -398,9 +397,12 @@ int runTrain(const TrainOptions& o) {
       ui::stereoModeName(view.stereo()), 1e3 * medianFrame_s, 1.0 / medianFrame_s,
       stats.ticks / wall_s, static_cast<unsigned long long>(stats.ticks), stats.period.p99_us);
   int code = 0;
-  // The score card stays until a key is pressed in a trainee's window; a scripted run's only
-  // when asked to.
-  const bool waitForKey = record && !o.offscreen && (o.device != "script" || o.cardSeconds > 0.0);
+  // The score card stays until a key is pressed in a trainee's window; a scripted or timed
+  // (--seconds) run's, or an interrupted one's, only when asked to (--card-seconds), and a
+  // signal ends that wait too.
+  const bool asked = o.cardSeconds > 0.0;
+  const bool waitForKey = record && !o.offscreen && !g_stop.load() &&
+                          (asked || (o.device != "script" && !(o.seconds > 0.0)));
   std::string card, endingShown;
   nlohmann::json result{{"organ", organ.entry.name},
                         {"device", o.device},
@@ -436,12 +438,16 @@ int runTrain(const TrainOptions& o) {
     view.setScoreCard(card);
   }
   if (!o.snapshot.empty()) view.saveImage(o.snapshot);
-  if (waitForKey) ui::showUntilKey(view, o.cardSeconds);
   nlohmann::json shown = nlohmann::json::array();
   for (const Shown& m : messages) shown.push_back({{"time_s", m.time_s}, {"text", m.text}});
   result["messages"] = shown;
   if (record) result["score_card"] = card;
+  // Everything is written before the card waits: nothing depends on how it is closed.
   if (!o.jsonPath.empty()) writeJsonFile(o.jsonPath, result);
+  std::fflush(stdout);
+  if (waitForKey) ui::showUntilKey(view, o.cardSeconds, &g_stop);
+  std::signal(SIGINT, SIG_DFL);
+  std::signal(SIGTERM, SIG_DFL);
   return g_stop.load() ? 130 : code;
 }
 
@@ -468,8 +474,8 @@ Action addTrainCommand(CLI::App& app) {
       ->check(CLI::Range(0.0, 1000.0))
       ->default_str("60");
   cmd->add_option("--card-seconds", o->cardSeconds,
-                  "how long the score card stays at the end (0: until a key; a scripted run "
-                  "does not wait unless given this)")
+                  "how long the score card stays at the end (0: until a key; a scripted or "
+                  "--seconds run does not wait unless given this)")
       ->check(CLI::NonNegativeNumber);
   cmd->add_flag("--offscreen", o->offscreen, "render without a window on screen");
   cmd->add_option("--snapshot", o->snapshot, "write the last frame as a PNG");

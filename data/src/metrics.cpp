@@ -65,47 +65,6 @@ double twistAngle(const Eigen::Quaterniond& from, const Eigen::Quaterniond& to,
 //   twist:   max of the signed angle of q q0^-1 about direction (right-handed) / angle_deg
 //   probe:   max of (p - p0) . direction / distance_mm, `direction` pointing into the tissue
 // where p0, q0 are the tip's pose at the episode's start. The best episode counts.
-double taskProgress(std::span<const ServoSample> samples, const ScenarioTask& task) {
-  const bool probe = task.kind == TaskKind::Probe;
-  const std::uint32_t startBit = probe ? core::kContactStarted : core::kGraspStarted;
-  const std::uint32_t endBit = probe ? core::kContactEnded : core::kGraspEnded;
-  const ToolState holding = probe ? ToolState::Probing : ToolState::Grasping;
-  const Eigen::Vector3d axis = task.direction.normalized();
-  double best = 0.0;
-  std::size_t k = 0;
-  while (k < samples.size()) {
-    if ((samples[k].toolEvents & startBit) == 0 || samples[k].tool != holding) {
-      ++k;
-      continue;
-    }
-    const Eigen::Vector3d p0 = position(samples[k]);
-    const Eigen::Quaterniond q0 = orientation(samples[k]);
-    double achieved = 0.0;  // [mm] or [rad]
-    std::size_t j = k;
-    for (; j < samples.size(); ++j) {
-      const ServoSample& s = samples[j];
-      const bool ends = j > k && (s.toolEvents & endBit) != 0;
-      if (j > k && !ends && (s.tool != holding || (s.toolEvents & startBit) != 0)) break;
-      if (task.kind == TaskKind::Twist) {
-        achieved = std::max(achieved, twistAngle(q0, orientation(s), axis));
-      } else {
-        achieved = std::max(achieved, (position(s) - p0).dot(axis));
-      }
-      if (ends) {
-        ++j;
-        break;
-      }
-    }
-    if ((p0 - task.target_mm).norm() <= task.tolerance_mm) {
-      const double goal =
-          task.kind == TaskKind::Twist ? task.angle_deg * kPi / 180.0 : task.distance_mm;
-      best = std::max(best, std::clamp(achieved / goal, 0.0, 1.0));
-    }
-    k = std::max(j, k + 1);
-  }
-  return best;
-}
-
 // RMS of |jerk| [mm/s^3]. The third difference at the sampling step amplifies the device's
 // position quantisation by 1/dt^3 (1e9 at 1 kHz), so the position is first smoothed by a
 // moving average of kJerkLag samples applied three times. Since the first difference of a
@@ -177,6 +136,53 @@ double completionTime(std::span<const ServoSample> samples) {
 }
 
 }  // namespace
+
+std::vector<double> taskProgressSoFar(std::span<const ServoSample> samples,
+                                      const ScenarioTask& task) {
+  // Each grasp (or contact) from its start event while the tool holds, to its end event: its
+  // progress is the most it achieved along the task's axis (or about it) from where it began,
+  // as a share of the goal, if it began within the target's tolerance. The task's progress is
+  // the best grasp's, so far.
+  const bool probe = task.kind == TaskKind::Probe;
+  const std::uint32_t startBit = probe ? core::kContactStarted : core::kGraspStarted;
+  const std::uint32_t endBit = probe ? core::kContactEnded : core::kGraspEnded;
+  const ToolState holding = probe ? ToolState::Probing : ToolState::Grasping;
+  const Eigen::Vector3d axis = task.direction.normalized();
+  const double goal =
+      task.kind == TaskKind::Twist ? task.angle_deg * kPi / 180.0 : task.distance_mm;
+  std::vector<double> progress(samples.size(), 0.0);
+  double best = 0.0;
+  std::size_t k = 0;
+  while (k < samples.size()) {
+    if ((samples[k].toolEvents & startBit) == 0 || samples[k].tool != holding) {
+      progress[k++] = best;
+      continue;
+    }
+    const Eigen::Vector3d p0 = position(samples[k]);
+    const Eigen::Quaterniond q0 = orientation(samples[k]);
+    const bool counts = (p0 - task.target_mm).norm() <= task.tolerance_mm;
+    double achieved = 0.0;  // [mm] or [rad]
+    std::size_t j = k;
+    for (; j < samples.size(); ++j) {
+      const ServoSample& s = samples[j];
+      const bool ends = j > k && (s.toolEvents & endBit) != 0;
+      if (j > k && !ends && (s.tool != holding || (s.toolEvents & startBit) != 0)) break;
+      if (task.kind == TaskKind::Twist) {
+        achieved = std::max(achieved, twistAngle(q0, orientation(s), axis));
+      } else {
+        achieved = std::max(achieved, (position(s) - p0).dot(axis));
+      }
+      if (counts) best = std::max(best, std::clamp(achieved / goal, 0.0, 1.0));
+      progress[j] = best;
+      if (ends) {
+        ++j;
+        break;
+      }
+    }
+    k = std::max(j, k + 1);
+  }
+  return progress;
+}
 
 std::vector<Metric> computeMetrics(std::span<const core::ServoSample> samples,
                                    const Scenario& scenario) {
@@ -250,7 +256,7 @@ std::vector<Metric> computeMetrics(std::span<const core::ServoSample> samples,
       {"max_strain", maxStrain, "1"},
       {"grasp_count", static_cast<double>(starts), "1"},
       {"rms_jerk_mmps3", rmsJerk(samples, samplingStep(samples)), "mm/s^3"},
-      {"task_progress", taskProgress(samples, task), "1"},
+      {"task_progress", samples.empty() ? 0.0 : taskProgressSoFar(samples, task).back(), "1"},
   };
 }
 

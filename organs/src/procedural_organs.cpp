@@ -266,7 +266,7 @@ ImplicitShape gallbladderShape() {
 // Stomach: a solid J in the frontal (x-y) plane. The fundus and body descend on the left (the
 // greater curvature's side), the lower body turns right into the antrum, which rises to the
 // pylorus; the lumen is not modelled. The tube narrows from 62 mm at the fundus and body to
-// 22 mm at the pylorus, whose sphincter is a waist of 16 mm before the duodenal bulb; the
+// 24 mm before the pylorus, whose sphincter is a waist of 16 mm before the duodenal bulb; the
 // lesser curvature (the J's inside) is notched at the angular incisure, where the body turns
 // into the antrum.
 ImplicitShape stomachShape() {

@@ -70,7 +70,8 @@ TEST_F(ViewCommands, TrainWindowRendersAScriptedGraspAndRecordsIt) {
   EXPECT_EQ(j["organ"], "sphere");
   EXPECT_GT(j["frames"].get<int>(), 5);
   EXPECT_GT(j["median_fps"].get<double>(), 0.0);
-  // The whole script ran at 1 kHz on the servo thread: 2 s of keyframes.
+  // The script ran at 1 kHz on the servo thread until the task was done and let go, some
+  // 3 s into its 3.5 s.
   EXPECT_GE(j["servo_ticks"].get<int>(), 2000);
   EXPECT_EQ(j["session"].get<int>(), 1);
   EXPECT_NE(r.output.find("score"), std::string::npos);
@@ -149,15 +150,16 @@ TEST_F(ViewCommands, SnapshotsAtRestAndMidPullDifferMostWhereThePullIs) {
   // eased 20 mm); the tool comes down to it from above.
   // The whole sphere follows (the tissue model's lattice holds all of it, glued below
   // z = -40), so its shading shifts everywhere a little; strong changes are at the pull, and
-  // the glued base does not move.
+  // the glued base does not move. Only pixels that are the organ in both frames count: its
+  // outline shifts a pixel against the tray, and the HUD's and the force bar's text changes.
+  auto flesh = [](const Png& p, int x, int y) { return p.at(x, y, 0) > p.at(x, y, 1) + 40; };
   int changed = 0, strongAbove = 0, strongBelow = 0, changedBase = 0;
   for (int y = 0; y < rest.height; ++y) {
     for (int x = 0; x < rest.width; ++x) {
+      if (!flesh(rest, x, y) || !flesh(pulled, x, y)) continue;
       int d = 0;
       for (int c = 0; c < 3; ++c) d = std::max(d, std::abs(rest.at(x, y, c) - pulled.at(x, y, c)));
       if (d <= 8) continue;
-      if (y > rest.height * 0.8 && x < rest.width * 0.6) continue;    // the HUD's text
-      if (y < rest.height * 0.12 && x < rest.width * 0.36) continue;  // the force bar
       ++changed;
       const bool below = y < rest.height * 0.45;
       if (d > 48) ++(below ? strongBelow : strongAbove);

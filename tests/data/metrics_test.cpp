@@ -98,6 +98,29 @@ TEST(MetricsTest, StraightPullAtConstantSpeed) {
   EXPECT_LT(metricValue(m, "rms_jerk_mmps3"), 1e-6);
 }
 
+TEST(MetricsTest, ProgressSoFarFollowsTheBestGraspTickByTick) {
+  // A 10 mm pull from the target (half the task), a 30 mm pull from 15 mm beside it (outside
+  // the tolerance: none), then a 16 mm pull back at the target: 0.5, held, then 0.8.
+  std::vector<ServoSample> samples;
+  appendPull(samples, Eigen::Vector3d(0, 0, 45), Eigen::Vector3d(0, 0, 0.02), 500);
+  appendPull(samples, Eigen::Vector3d(15, 0, 45), Eigen::Vector3d(0, 0, 0.02), 1500);
+  appendPull(samples, Eigen::Vector3d(0, 0, 45), Eigen::Vector3d(0, 0, 0.02), 800);
+  const Scenario scenario = retractScenario();
+  const std::vector<double> p = taskProgressSoFar(samples, scenario.task);
+  ASSERT_EQ(p.size(), samples.size());
+  EXPECT_NEAR(p[250], 0.25, 1e-9);  // 5 mm into the first pull
+  EXPECT_NEAR(p[500], 0.5, 1e-9);
+  EXPECT_NEAR(p[501 + 1500], 0.5, 1e-9);  // the pull beside the target adds nothing
+  EXPECT_NEAR(p[2002 + 700], 0.7, 1e-9);
+  EXPECT_NEAR(p.back(), 0.8, 1e-9);
+  for (std::size_t k = 1; k < p.size(); ++k) ASSERT_GE(p[k], p[k - 1]) << k;
+  // The metric is the last of them, on every prefix.
+  for (const std::size_t n : {std::size_t{300}, std::size_t{1200}, samples.size()}) {
+    const std::span<const ServoSample> prefix(samples.data(), n);
+    EXPECT_DOUBLE_EQ(metricValue(computeMetrics(prefix, scenario), "task_progress"), p[n - 1]);
+  }
+}
+
 TEST(MetricsTest, StraightPullWithExactStepsHasExactlyZeroJerk) {
   // Steps of 2^-6 mm are exact in binary: 1280 of them make 20 mm, and every difference
   // is exact, so path, economy, progress and jerk are exact too.

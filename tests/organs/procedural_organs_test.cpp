@@ -186,13 +186,14 @@ TEST(ProceduralOrgans, ShapesHaveTheirAnatomicalFeatures) {
     // The landmarks, as the surface's height over columns of the mesh (centred on its box,
     // mm): the extreme z, or y, of the vertices within 2.5 mm of a vertical (or horizontal)
     // line, against the mean of its two neighbours 6 to 22 mm away on either side.
+    // NaN where no vertex is near the line, which fails any comparison.
     auto extreme = [&liver](double x, double y, double z0, double z1, int axis, bool lowest) {
-      double best = lowest ? 1e9 : -1e9;
+      double best = std::numeric_limits<double>::quiet_NaN();
       for (int v = 0; v < liver.vertexCount(); ++v) {
         const Eigen::Vector3d p = liver.vertex(v);
         if (std::abs(p.x() - x) >= 2.5) continue;
         if (axis == 2 ? std::abs(p.y() - y) >= 2.5 : p.z() < z0 || p.z() > z1) continue;
-        best = lowest ? std::min(best, p[axis]) : std::max(best, p[axis]);
+        if (std::isnan(best) || (lowest ? p[axis] < best : p[axis] > best)) best = p[axis];
       }
       return best;
     };
@@ -238,10 +239,11 @@ TEST(ProceduralOrgans, ShapesHaveTheirAnatomicalFeatures) {
     EXPECT_NEAR(fundus.sizes().z(), 35.0, 3.0);
     EXPECT_NEAR(neck.sizes().z(), 12.0, 2.0);
     // Hartmann's pouch bulges below (-y) the infundibulum, 19 mm from the neck's end.
-    auto lowest = [&gb](double x) {
-      double y = 1e9;
+    auto lowest = [&gb](double x) {  // NaN where no vertex is near x
+      double y = std::numeric_limits<double>::quiet_NaN();
       for (int v = 0; v < gb.vertexCount(); ++v) {
-        if (std::abs(gb.vertex(v).x() - x) < 1.5) y = std::min(y, gb.vertex(v).y());
+        if (std::abs(gb.vertex(v).x() - x) >= 1.5) continue;
+        if (std::isnan(y) || gb.vertex(v).y() < y) y = gb.vertex(v).y();
       }
       return y;
     };
@@ -269,15 +271,17 @@ TEST(ProceduralOrgans, ShapesHaveTheirAnatomicalFeatures) {
     EXPECT_GT(yAtRightEnd, box.min().y() + 20.0);
     // The pyloric sphincter: a waist in the rising hook (x > 25 mm), thinner than the antrum
     // below it and the duodenal bulb above.
-    auto thickness = [&](double y) {
+    auto thickness = [&](double y) {  // NaN where no vertex is near y
       double lo = 1e9, hi = -1e9;
+      int count = 0;
       for (int v = 0; v < stomach.vertexCount(); ++v) {
         const Eigen::Vector3d p = stomach.vertex(v);
         if (p.x() <= 25.0 || std::abs(p.y() - y) >= 1.5) continue;
         lo = std::min(lo, p.z());
         hi = std::max(hi, p.z());
+        ++count;
       }
-      return hi - lo;
+      return count > 1 ? hi - lo : std::numeric_limits<double>::quiet_NaN();
     };
     const double pylorus = box.min().y() + 53.5;
     EXPECT_LT(thickness(pylorus),

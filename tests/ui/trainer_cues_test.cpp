@@ -9,6 +9,7 @@
 #include <string>
 #include <utility>
 
+#include "force_bar.h"
 #include "palpa/core/procedural_shapes.h"
 #include "palpa/ui/lattice_scene.h"
 #include "palpa/ui/organ_view.h"
@@ -195,8 +196,10 @@ TEST(TrainerCues, TheForceBarTurnsRedAboveTheSafeForce) {
     v.setHud(hud);
     const Image image = grab(v);
     // Along the bar's middle line, `along` of its length from the left.
-    const int x = static_cast<int>(std::lround(image.width * (0.02 + along * 0.32)));
-    const int y = static_cast<int>(std::lround(image.height * 0.045));
+    const double left = ForceBar::kLeft, right = ForceBar::kRight;
+    const int x = static_cast<int>(std::lround(image.width * (left + along * (right - left))));
+    const int y =
+        static_cast<int>(std::lround(image.height * 0.5 * (ForceBar::kBottom + ForceBar::kTop)));
     return Eigen::Vector3i(image.at(x, y, 0), image.at(x, y, 1), image.at(x, y, 2));
   };
   // Full scale is twice the safe force: 1 N fills a quarter, green; 3 N three quarters, red.

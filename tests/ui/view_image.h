@@ -1,6 +1,7 @@
 #pragma once
 
 // Reading rendered views back in the ui tests: images, blobs, and where a world point lands.
+#include <gtest/gtest.h>
 #include <vtkImageData.h>
 #include <vtkNew.h>
 #include <vtkRenderWindow.h>
@@ -19,7 +20,15 @@ namespace palpa::ui {
 struct Image {
   int width = 0, height = 0;
   std::vector<unsigned char> rgb;
-  int at(int x, int y, int c) const { return rgb[3 * (y * width + x) + c]; }
+  // A pixel off the image fails the test and reads as -1.
+  int at(int x, int y, int c) const {
+    if (x < 0 || x >= width || y < 0 || y >= height) {
+      ADD_FAILURE() << "pixel (" << x << ", " << y << ") is off the " << width << " x " << height
+                    << " image";
+      return -1;
+    }
+    return rgb[3 * (y * width + x) + c];
+  }
 };
 
 inline Image grab(OrganView& view) {

@@ -72,21 +72,20 @@ void ForceBar::set(double force_N, double safe_N) {
   m_label->SetVisibility(shown ? 1 : 0);
   if (!shown) return;
   const double force = std::isfinite(force_N) ? std::max(0.0, force_N) : 0.0;
-  m_over = force > safe_N;
+  const bool over = force > safe_N;
   const double share = std::min(1.0, force / (2.0 * safe_N));
   setQuad(m_fillPoints, kLeft, kLeft + share * (kRight - kLeft), kBottom, kTop);
   m_fill->Modified();
-  if (m_over) {
+  if (over) {
     m_fillActor->GetProperty()->SetColor(0.95, 0.2, 0.15);
   } else {
     m_fillActor->GetProperty()->SetColor(0.3, 0.85, 0.35);
   }
   char text[96];
-  std::snprintf(text, sizeof text, "force %.2f N   safe %.1f N%s", force, safe_N,
-                m_over ? "   TOO HARD" : "");
+  std::snprintf(text, sizeof text, "tissue %.2f N   safe %.1f N%s", force, safe_N,
+                over ? "   TOO HARD" : "");
   m_label->SetInput(text);
-  m_label->GetTextProperty()->SetColor(m_over ? 1.0 : 0.95, m_over ? 0.35 : 0.95,
-                                       m_over ? 0.3 : 0.95);
+  m_label->GetTextProperty()->SetColor(over ? 1.0 : 0.95, over ? 0.35 : 0.95, over ? 0.3 : 0.95);
 }
 
 }  // namespace palpa::ui

@@ -10,7 +10,7 @@ class vtkRenderer;
 
 namespace palpa::ui {
 
-// The force on the hand against the scenario's safe force, as a bar at the bottom left of the
+// The tissue's force against the scenario's safe force, as a bar at the bottom left of the
 // view: full scale twice the safe force, a white tick at the safe force, the fill green under
 // it and red over it.
 class ForceBar {
@@ -18,9 +18,8 @@ class ForceBar {
   ForceBar(vtkRenderer* renderer, int fontSize);
   // NaN safe force hides the bar.
   void set(double force_N, double safe_N);
-  bool over() const noexcept { return m_over; }
 
-  // The bar's box in normalised viewport coordinates, for tests.
+  // The bar's box in normalised viewport coordinates.
   static constexpr double kLeft = 0.02, kRight = 0.34, kBottom = 0.03, kTop = 0.06;
 
  private:
@@ -28,7 +27,6 @@ class ForceBar {
   vtkNew<vtkPolyData> m_fill;
   vtkNew<vtkActor2D> m_back, m_fillActor, m_tick;
   vtkNew<vtkTextActor> m_label;
-  bool m_over = false;
 };
 
 }  // namespace palpa::ui

@@ -587,7 +587,8 @@ void OrganView::setHud(const HudState& hud) {
   HudState shown = hud;
   if (shown.notice.empty()) shown.notice = m_notice;
   m_impl->hud->SetInput(hudText(shown).c_str());
-  m_impl->forceBar->set(hud.force_N, hud.safeForce_N);
+  m_impl->forceBar->set(std::isfinite(hud.tissueForce_N) ? hud.tissueForce_N : hud.force_N,
+                        hud.safeForce_N);
 }
 
 void OrganView::fitCamera() {

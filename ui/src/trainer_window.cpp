@@ -188,24 +188,39 @@ class CardStyle : public vtkInteractorStyle {
 };
 vtkStandardNewMacro(CardStyle);
 
-void onCardTimeout(vtkObject* caller, unsigned long, void*, void*) {
-  static_cast<vtkRenderWindowInteractor*>(caller)->TerminateApp();
+// The card's timers: `seconds` (one shot) and every 100 ms, whether `stop` was set.
+struct CardWait {
+  unsigned long timeoutTimer = 0;
+  const std::atomic<bool>* stop = nullptr;
+};
+
+void onCardTimer(vtkObject* caller, unsigned long, void* clientData, void* callData) {
+  auto* wait = static_cast<CardWait*>(clientData);
+  auto* interactor = static_cast<vtkRenderWindowInteractor*>(caller);
+  const int timer = callData != nullptr ? *static_cast<int*>(callData) : -1;
+  const bool timedOut = wait->timeoutTimer != 0 && timer == static_cast<int>(wait->timeoutTimer);
+  if (timedOut || (wait->stop != nullptr && wait->stop->load())) interactor->TerminateApp();
 }
 
 }  // namespace
 
-void showUntilKey(OrganView& view, double seconds) {
+void showUntilKey(OrganView& view, double seconds, const std::atomic<bool>* stop) {
   vtkNew<vtkRenderWindowInteractor> interactor;
   vtkNew<CardStyle> style;
   interactor->SetInteractorStyle(style);
   interactor->SetRenderWindow(view.window());
   interactor->Initialize();
-  vtkNew<vtkCallbackCommand> timeout;
-  timeout->SetCallback(onCardTimeout);
+  CardWait wait;
+  wait.stop = stop;
+  vtkNew<vtkCallbackCommand> timers;
+  timers->SetCallback(onCardTimer);
+  timers->SetClientData(&wait);
+  interactor->AddObserver(vtkCommand::TimerEvent, timers);
   if (seconds > 0.0) {
-    interactor->AddObserver(vtkCommand::TimerEvent, timeout);
-    interactor->CreateOneShotTimer(static_cast<unsigned long>(std::ceil(1000.0 * seconds)));
+    wait.timeoutTimer = static_cast<unsigned long>(
+        interactor->CreateOneShotTimer(static_cast<unsigned long>(std::ceil(1000.0 * seconds))));
   }
+  if (stop != nullptr) interactor->CreateRepeatingTimer(100);
   view.render();
   interactor->Start();
   interactor->SetRenderWindow(nullptr);

@@ -56,6 +56,10 @@ Score scoreSession(std::span<const Metric> metrics, const Scenario& scenario);
 //  "completion_factor", "points", "reason"}]}
 std::string scoreJson(const Score& score);
 double metricValue(std::span<const Metric> metrics, const std::string& name);  // NaN if absent
+// task_progress of samples[0..k] for every k, in one pass (0..1, non-decreasing): what a
+// replay shows as the trainee goes.
+std::vector<double> taskProgressSoFar(std::span<const core::ServoSample> samples,
+                                      const ScenarioTask& task);
 // When the rubric's time item reaches 0 [s from the session's start]: the trainer's time out.
 double timeOut_s(const Scenario& scenario);
 

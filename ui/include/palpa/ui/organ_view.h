@@ -54,8 +54,11 @@ struct HudState {
   double distance_mm = std::numeric_limits<double>::quiet_NaN();  // the depth gauge: tip to surface
   bool inReach = false;                                           // within the capture distance
   double safeForce_N = std::numeric_limits<double>::quiet_NaN();  // the force bar's tick
-  double force_N = 0.0;                                           // on the hand
-  double torque_Nmm = 0.0;                                        // on the hand
+  // The tissue's force, before the device's safety, which the rubric scores and the bar shows
+  // (NaN: the bar shows force_N).
+  double tissueForce_N = std::numeric_limits<double>::quiet_NaN();
+  double force_N = 0.0;     // on the hand
+  double torque_Nmm = 0.0;  // on the hand
   double hapticRate_Hz = std::numeric_limits<double>::quiet_NaN();
   double fps = std::numeric_limits<double>::quiet_NaN();
   double time_s = std::numeric_limits<double>::quiet_NaN();

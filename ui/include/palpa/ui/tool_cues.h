@@ -32,7 +32,6 @@ class ToolCueFinder {
   ToolCueFinder& operator=(const ToolCueFinder&) = delete;
 
   ToolCues find(const Eigen::Vector3d& tip_mm) const;
-  double captureDistance_mm() const noexcept { return m_capture_mm; }
 
  private:
   struct Impl;

@@ -1,6 +1,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <atomic>
 #include <functional>
 
 #include "palpa/ui/organ_view.h"
@@ -34,7 +35,7 @@ void runTrainerWindow(OrganView& view, PointerInput* input, const std::function<
                       double fps = 60.0);
 
 // Shows the view as it is (the score card, at the end of a session) until a key is pressed, the
-// window is closed, or `seconds` pass (0: no limit).
-void showUntilKey(OrganView& view, double seconds = 0.0);
+// window is closed, `seconds` pass (0: no limit), or `stop` (may be null) turns true.
+void showUntilKey(OrganView& view, double seconds = 0.0, const std::atomic<bool>* stop = nullptr);
 
 }  // namespace palpa::ui
