@@ -252,10 +252,15 @@ int runTrain(const TrainOptions& o) {
     // Until the loop has published a sample, the buffer's slot is no sample at all.
     haveSample = loop.latestSample().take() || haveSample;
     const core::ServoSample& s = loop.latestSample().front();
+    // A missed grasp's tick, where this thread sees every tick.
+    std::optional<core::ServoSample> missed;
     if (!record) {
       // Nobody records: empty the ring so that it never counts an overflow.
       std::array<core::ServoSample, 64> drained;
-      while (loop.samples().pop(drained.data(), drained.size()) > 0) {
+      for (std::size_t n; (n = loop.samples().pop(drained.data(), drained.size())) > 0;) {
+        for (std::size_t k = 0; k < n; ++k) {
+          if ((drained[k].toolEvents & core::kGraspMissed) != 0) missed = drained[k];
+        }
       }
     }
     core::Pose tip;
@@ -268,18 +273,27 @@ int runTrain(const TrainOptions& o) {
                  free && haveSample ? &cues : nullptr);
     view.setForce(tip.position, Eigen::Vector3d(s.force_mN[0], s.force_mN[1], s.force_mN[2]));
     const Clock::time_point now = Clock::now();
-    // A grasp the button asked for but the tool did not take: the tip was too far.
+    // A grasp the button asked for but the tool did not take: the tip was too far. Seen in
+    // the ring's samples when nobody records, else as the button's press in this frame's
+    // sample (a click shorter than a frame is recorded, but shows no message).
     const bool pressed = haveSample && (s.buttons & 1u) != 0;
-    if (pressed && !wasPressed && tools.mode == haptics::ToolMode::Grasp &&
+    if (record && pressed && !wasPressed && tools.mode == haptics::ToolMode::Grasp &&
         s.tool == core::ToolState::Free && std::isfinite(cues.distance_mm) && !cues.inReach) {
+      missed = s;
+    }
+    if (missed) {
+      const double distance_mm =
+          cueFinder
+              .find(Eigen::Vector3d(missed->position_mm[0], missed->position_mm[1],
+                                    missed->position_mm[2]))
+              .distance_mm;
       char text[96];
       std::snprintf(text, sizeof text,
-                    "too far: %.0f mm\nbring the tip closer, until it turns green",
-                    cues.distance_mm);
+                    "too far: %.0f mm\nbring the tip closer, until it turns green", distance_mm);
       message = text;
       messageUntil = now + std::chrono::duration_cast<Clock::duration>(
                                std::chrono::duration<double>(kMessage_s));
-      messages.push_back({s.time_s, text});
+      messages.push_back({missed->time_s, text});
     }
     wasPressed = pressed;
     if (inContact(s)) grasped = true;
@@ -296,9 +310,8 @@ int runTrain(const TrainOptions& o) {
       }
       history.push_back(kept);
       lastTick = s.tick;
-      if (history.size() % 15 == 0) {
-        progress = data::metricValue(data::computeMetrics(history, *scenario), "task_progress");
-      }
+      // Every frame, so that the task's end is seen at any frame rate (one light pass).
+      progress = data::taskProgressSoFar(history, scenario->task).back();
     }
     frameTimes_s.push_back(std::chrono::duration<double>(now - last).count());
     last = now;
