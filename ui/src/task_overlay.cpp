@@ -61,6 +61,19 @@ void placeHead(vtkActor* head, const Eigen::Vector3d& at, const Eigen::Vector3d&
   head->SetUserMatrix(m);
 }
 
+// Puts `head` at the end of a path of kPathSegments + 1 points, along its last segment; false
+// when that segment has no length (nothing done yet).
+bool placeHeadAtEnd(vtkActor* head, vtkPoints* path, double size) {
+  double end[3], before[3];
+  path->GetPoint(kPathSegments, end);
+  path->GetPoint(kPathSegments - 1, before);
+  const Eigen::Vector3d tip(end[0], end[1], end[2]);
+  const Eigen::Vector3d axis = tip - Eigen::Vector3d(before[0], before[1], before[2]);
+  if (!(axis.norm() > 1e-9)) return false;
+  placeHead(head, tip, axis, size);
+  return true;
+}
+
 }  // namespace
 
 TaskOverlay::TaskOverlay(vtkRenderer* overlay) {
@@ -137,11 +150,7 @@ void TaskOverlay::set(const TaskMarker* task) {
   m_ringPoints->Modified();
   polyline(m_ringLine, m_ringPoints, kRingSegments, true);
   path(1.0, m_goalPoints, m_goalLine);
-  double end[3], before[3];
-  m_goalPoints->GetPoint(kPathSegments, end);
-  m_goalPoints->GetPoint(kPathSegments - 1, before);
-  const Eigen::Vector3d tip(end[0], end[1], end[2]);
-  placeHead(m_goalHead, tip, tip - Eigen::Vector3d(before[0], before[1], before[2]), 5.0);
+  m_goalHead->SetVisibility(placeHeadAtEnd(m_goalHead, m_goalPoints, 5.0) ? 1 : 0);
 }
 
 void TaskOverlay::setProgress(double progress) {
@@ -151,14 +160,8 @@ void TaskOverlay::setProgress(double progress) {
     return;
   }
   path(std::min(progress, 1.0), m_donePoints, m_doneLine);
-  double end[3], before[3];
-  m_donePoints->GetPoint(kPathSegments, end);
-  m_donePoints->GetPoint(kPathSegments - 1, before);
-  const Eigen::Vector3d tip(end[0], end[1], end[2]);
-  const Eigen::Vector3d axis = tip - Eigen::Vector3d(before[0], before[1], before[2]);
-  if (axis.norm() > 1e-9) placeHead(m_doneHead, tip, axis, 6.0);
   m_done->VisibilityOn();
-  m_doneHead->SetVisibility(axis.norm() > 1e-9 ? 1 : 0);
+  m_doneHead->SetVisibility(placeHeadAtEnd(m_doneHead, m_donePoints, 6.0) ? 1 : 0);
 }
 
 }  // namespace palpa::ui
