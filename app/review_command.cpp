@@ -14,6 +14,7 @@
 #include "palpa/core/mesh_bvh.h"
 #include "palpa/data/session_store.h"
 #include "palpa/haptics/replay_capture.h"
+#include "palpa/haptics/replay_device.h"
 #include "palpa/ui/force_chart.h"
 #include "palpa/ui/lattice_scene.h"
 #include "palpa/ui/organ_view.h"
@@ -73,11 +74,12 @@ int runReview(const ReviewOptions& o) {
   const TaskReplay* shownTask = task ? &*task : nullptr;
   const std::string label = "session " + std::to_string(o.session);
 
-  if (json::parse(scene.info.parametersJson.empty() ? "{}" : scene.info.parametersJson)
+  if (haptics::handoverTicks(scene.samples).empty() &&
+      json::parse(scene.info.parametersJson.empty() ? "{}" : scene.info.parametersJson)
           .value("realtime", false)) {
     std::printf(
-        "%s was recorded live: its replay builds each lattice on the tick the grasp "
-        "began, where the live loop handed it over a tick or two later\n",
+        "%s was recorded live without its handover ticks: its replay builds each lattice on "
+        "the tick the grasp began, where the live loop handed it over a tick or two later\n",
         label.c_str());
   }
   if (!o.snapshot.empty()) {

@@ -124,7 +124,9 @@ int runScore(const ScoreOptions& o) {
   const core::TriangleMesh& mesh = organ.mesh.mesh;
   const core::MeshBvh bvh(mesh);
   // Live pacing builds lattices beside the loop; as fast as possible, inline and reproducible.
-  const haptics::ToolSettings tools = sessionTools(&scenario, organ.entry, o.realtime);
+  // A replay hands each build over on the tick the recorded session did, live or not.
+  haptics::ToolSettings tools = sessionTools(&scenario, organ.entry, o.realtime);
+  if (replayed) tools.handoverTicks = haptics::handoverTicks(replayed->samples);
   const haptics::ServoSettings servo = sessionServo(mesh);
   haptics::ServoLoop loop(*device, bvh, tools, servo);
 
@@ -190,8 +192,8 @@ int runScore(const ScoreOptions& o) {
                 static_cast<unsigned long long>(stats.ringOverflows), dbPath.c_str());
     printScore(score, metrics);
   }
-  // Key frames, from a replay of what was recorded (the same as the run offline, inline
-  // builds; with --realtime the replay's builds hand over on other ticks than the live ones).
+  // Key frames, from a replay of what was recorded: each build handed over on its recorded
+  // tick, so the same as the run, with --realtime too.
   std::vector<std::string> keyFrames;
   if (!o.images.empty() && !samples.empty()) {
     ReplaySource source;

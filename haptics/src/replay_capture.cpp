@@ -23,9 +23,11 @@ std::vector<CapturedFrame> captureReplay(const core::MeshBvh& bvh, ToolSettings 
   if (wanted.empty()) return frames;
   frames.reserve(wanted.size());
 
-  // Inline builds: a grasp starts in the tick that asks for it, as it did when the recording
-  // was made offline, so the replay meets the same lattice on the same tick.
+  // Inline builds, each handed over on the tick the recording's was: the request's own tick
+  // for a recording made offline, 1-5 ticks later for a live one. So the replay meets the same
+  // lattice on the same tick.
   tools.buildBeside = false;
+  tools.handoverTicks = handoverTicks(samples);
   ServoSettings settings = servo;
   // Drained every tick, so a few slots do; the default's 65 s of samples would be ~13 MB.
   settings.ringCapacity = 16;

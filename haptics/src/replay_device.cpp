@@ -12,6 +12,14 @@ Eigen::Vector3d tipOf(const ServoSample& s) {
 ReplayDevice::ReplayDevice(std::vector<ServoSample> samples, DeviceInfo info)
     : m_samples(std::move(samples)), m_info(std::move(info)) {}
 
+std::vector<std::uint64_t> handoverTicks(std::span<const ServoSample> samples) {
+  std::vector<std::uint64_t> ticks;
+  for (std::size_t k = 0; k < samples.size(); ++k) {
+    if ((samples[k].toolEvents & kBuildHandedOver) != 0) ticks.push_back(k);
+  }
+  return ticks;
+}
+
 bool ReplayDevice::read(DeviceState& out) noexcept {
   if (m_samples.empty()) return false;
   // Past the end the stylus stays where the recording left it.

@@ -17,7 +17,7 @@ bool stepped(core::StepStatus s) {
 ToolMachine::ToolMachine(const core::MeshBvh& bvh, const ToolSettings& settings)
     : m_bvh(bvh),
       m_settings(settings),
-      m_builder(bvh, settings.grasp, settings.buildBeside),
+      m_builder(bvh, settings.grasp, settings.buildBeside && settings.handoverTicks.empty()),
       m_vertexNormals(core::angleWeightedNormals(bvh.mesh())),
       m_maxDepth_mm(settings.probeMaxDepth_mm > 0.0
                         ? settings.probeMaxDepth_mm
@@ -28,10 +28,12 @@ ToolMachine::ToolMachine(const core::MeshBvh& bvh, const ToolSettings& settings)
 
 ToolMachine::~ToolMachine() {
   drop();
+  if (m_holding) m_builder.retire(m_held.grasp);
 }
 
 ToolOutput ToolMachine::update(const DeviceState& state) noexcept {
   ToolOutput out;
+  m_tick = m_updates++;
   const core::Pose& tip = state.pose;
   if (!tip.position.allFinite() || !tip.orientation.coeffs().allFinite()) {
     // Nothing to act on: the lattice waits, safety renders zero, and the button's edge waits
@@ -44,7 +46,7 @@ ToolOutput ToolMachine::update(const DeviceState& state) noexcept {
   m_buttonWas = button;
 
   BuildResult result;
-  if (m_pendingId != 0 && m_builder.beside() && m_builder.take(result)) {
+  if (handedOver(result)) {
     if (result.id == m_pendingId) {
       adopt(result, out);
     } else {
@@ -121,6 +123,22 @@ bool ToolMachine::touches(const Eigen::Vector3d& tip, ToolOutput& out) noexcept 
   return true;
 }
 
+bool ToolMachine::handoverDue() noexcept {
+  const std::vector<std::uint64_t>& ticks = m_settings.handoverTicks;
+  // Handovers this replay did not meet (its inputs diverged from the recording's) are passed.
+  while (m_nextHandover < ticks.size() && ticks[m_nextHandover] < m_tick) ++m_nextHandover;
+  return m_nextHandover < ticks.size() && ticks[m_nextHandover] == m_tick;
+}
+
+bool ToolMachine::handedOver(BuildResult& out) noexcept {
+  if (m_pendingId == 0) return false;
+  if (!replaying()) return m_builder.beside() && m_builder.take(out);
+  if (!m_holding || !handoverDue()) return false;
+  out = m_held;
+  m_holding = false;
+  return true;
+}
+
 void ToolMachine::requestBuild(const core::Pose& tip, Purpose purpose, ToolOutput& out) noexcept {
   m_pendingId = ++m_nextId;
   m_pending = purpose;
@@ -141,11 +159,23 @@ void ToolMachine::requestBuild(const core::Pose& tip, Purpose purpose, ToolOutpu
     result = BuildResult{};
     result.status = core::GraspStatus::BuildFailed;
   }
+  if (replaying()) {
+    // A build still held was superseded by this one: beside the loop it would have been
+    // taken and retired unseen.
+    if (m_holding) m_builder.retire(m_held.grasp);
+    m_holding = !handoverDue();
+    if (m_holding) {
+      m_held = result;
+      return;
+    }
+  }
   adopt(result, out);
 }
 
 void ToolMachine::adopt(const BuildResult& result, ToolOutput& out) noexcept {
   m_pendingId = 0;
+  out.events |= kBuildHandedOver;
+  if (replaying()) ++m_nextHandover;  // this tick's handover is spent
   m_lastBuild_ms = result.build_ms;
   if (m_pending == Purpose::Probe) {
     if (result.grasp == nullptr) {

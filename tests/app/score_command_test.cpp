@@ -1,6 +1,6 @@
 // `palpa score`, `sessions`, `trainees` and `report` end to end: every tick recorded, replay
-// reproducing the recorded forces exactly, a kill -9 in mid-session, names stored verbatim,
-// rescoring, and the exports.
+// reproducing the recorded forces exactly (of a live session too), a kill -9 in mid-session, names
+// stored verbatim, rescoring, and the exports.
 #include <gtest/gtest.h>
 #include <signal.h>
 #include <sqlite3.h>
@@ -21,7 +21,19 @@ namespace palpa::test {
 namespace {
 
 using nlohmann::json;
-using ScoreCommand = CommandTest;
+class ScoreCommand : public CommandTest {
+ protected:
+  // sphere_retract on the paper's model, cheap enough to keep 1 kHz on a loaded machine and
+  // under ASan, without its scripts (the test gives its own).
+  std::string paperSphereScenario() const {
+    std::ifstream builtIn(std::string(PALPA_SOURCE_DIR) + "/data/scenarios/sphere_retract.json");
+    json doc = json::parse(builtIn);
+    doc["model"] = "paper";
+    doc.erase("script");
+    doc.erase("rough_script");
+    return write("sphere_retract_paper.json", doc.dump());
+  }
+};
 
 // One value from the database, by the sqlite3 C API, as anyone could query it.
 std::string query(const std::string& db, const std::string& sql) {
@@ -147,16 +159,48 @@ TEST_F(ScoreCommand, ReplayReproducesTheRecordedForcesExactly) {
             query(db, "SELECT score FROM sessions WHERE id = 2"));
 }
 
+TEST_F(ScoreCommand, ReplayOfALiveSessionReproducesItsForcesExactly) {
+  const std::string db = path("live.db");
+  // Three grasps of the sphere, paced at wall-clock 1 kHz with the lattices built beside the
+  // loop.
+  const std::string scenarioFile = paperSphereScenario();
+  const std::string script = write("three.json", R"({"start": {"position_mm": [0, 0, 60]},
+    "steps": [{"grasp_at_mm": [0, 0, 46], "approach_s": 0.2}, {"move_mm": [0, 0, 8],
+    "over_s": 0.5}, {"release": true}, {"hold_s": 0.3},
+    {"grasp_at_mm": [5, 0, 46], "approach_s": 0.2}, {"move_mm": [2, 0, 6], "over_s": 0.5},
+    {"twist_deg": 20, "axis": [0, 0, 1], "over_s": 0.3}, {"release": true}, {"hold_s": 0.3},
+    {"grasp_at_mm": [0, 5, 46], "approach_s": 0.2}, {"move_mm": [0, 0, 8], "over_s": 0.5},
+    {"release": true}, {"hold_s": 0.3}]})");
+  const Result live = run("score --scenario " + scenarioFile + " --script " + script +
+                          " --realtime --trainee bob --quiet --db " + db);
+  ASSERT_EQ(live.exitCode, 0) << live.output;
+  const Result replay = run("score --replay 1 --trainee bob --quiet --db " + db);
+  ASSERT_EQ(replay.exitCode, 0) << replay.output;
+  const long long n = count(db, "SELECT count(*) FROM samples WHERE session_id = 1");
+  EXPECT_GT(n, 3200);  // 3.3 s
+  EXPECT_EQ(count(db, "SELECT count(*) FROM samples WHERE session_id = 2"), n);
+  // Live: three grasps, each handed over after ticks spent building (tool_state 1).
+  EXPECT_EQ(count(db, "SELECT count(*) FROM events WHERE session_id = 1 AND kind = 'grasp_start'"),
+            3);
+  EXPECT_GE(count(db, "SELECT count(*) FROM samples WHERE session_id = 1 AND tool_state = 1"), 3);
+  // Every tick's force and torque, bit for bit; and not zeros against zeros.
+  EXPECT_EQ(count(db,
+                  "SELECT count(*) FROM samples a JOIN samples b ON a.tick = b.tick "
+                  "WHERE a.session_id = 1 AND b.session_id = 2 AND a.fx_mN = b.fx_mN AND "
+                  "a.fy_mN = b.fy_mN AND a.fz_mN = b.fz_mN AND a.tx_mNmm = b.tx_mNmm AND "
+                  "a.ty_mNmm = b.ty_mNmm AND a.tz_mNmm = b.tz_mNmm AND "
+                  "a.tool_state = b.tool_state AND a.grasp_id = b.grasp_id"),
+            n);
+  EXPECT_GT(std::stod(query(db, "SELECT max(abs(fz_mN)) FROM samples WHERE session_id = 2")),
+            100.0);
+  EXPECT_GT(std::stod(query(db, "SELECT max(abs(tz_mNmm)) FROM samples WHERE session_id = 2")),
+            1.0);
+}
+
 TEST_F(ScoreCommand, KillNineLosesAtMostTheLastQuarterSecond) {
   const std::string db = path("k.db");
-  // 6 s of holding a grasp on the sphere, paced at wall-clock 1 kHz. The scenario runs the
-  // paper's model, cheap enough to keep 1 kHz under ASan: this checks the recorder.
-  std::ifstream builtIn(std::string(PALPA_SOURCE_DIR) + "/data/scenarios/sphere_retract.json");
-  json scenarioDoc = json::parse(builtIn);
-  scenarioDoc["model"] = "paper";
-  scenarioDoc.erase("script");
-  scenarioDoc.erase("rough_script");
-  const std::string scenarioFile = write("sphere_retract_paper.json", scenarioDoc.dump());
+  // 6 s of holding a grasp on the sphere, paced at wall-clock 1 kHz: this checks the recorder.
+  const std::string scenarioFile = paperSphereScenario();
   const std::string script = write("hold.json", R"({"start": {"position_mm": [0, 0, 60]},
     "steps": [{"grasp_at_mm": [0, 0, 46], "approach_s": 0.2}, {"move_mm": [0, 0, 10],
     "over_s": 1.0}, {"hold_s": 5.0}, {"release": true}]})");

@@ -1,5 +1,6 @@
 // Replay capture: a recorded session replayed through an inline loop gives back the recorded
-// forces and the lattice as it was at the ticks asked for, with its grasp's model.
+// forces and the lattice as it was at the ticks asked for, with its grasp's model, each
+// lattice handed over on its recorded tick.
 #include "palpa/haptics/replay_capture.h"
 
 #include <gtest/gtest.h>
@@ -34,12 +35,13 @@ ToolSettings inlineTools() {
 }
 
 // The session as the recorder would have it: every sample of an inline run of the script.
-std::vector<ServoSample> recordSession(const core::MeshBvh& bvh) {
+std::vector<ServoSample> recordSession(const core::MeshBvh& bvh,
+                                       const ToolSettings& tools = inlineTools()) {
   ScriptedDevice device(parseKeyframeScript(kGraspPull, "grasp_pull.json"),
                         phantomPremium15_6Dof());
   ServoSettings settings;
   settings.ringCapacity = 4096;
-  ServoLoop loop(device, bvh, inlineTools(), settings);
+  ServoLoop loop(device, bvh, tools, settings);
   std::vector<ServoSample> samples;
   ServoSample s;
   while (!device.finished()) {
@@ -59,9 +61,9 @@ struct Recording {
   std::uint64_t lastHeld = 0;    // the last tick of the grasp, pulled and held
 };
 
-Recording makeRecording(const core::MeshBvh& bvh) {
+Recording makeRecording(const core::MeshBvh& bvh, const ToolSettings& tools = inlineTools()) {
   Recording r;
-  r.samples = recordSession(bvh);
+  r.samples = recordSession(bvh, tools);
   bool started = false;
   for (std::size_t k = 0; k < r.samples.size(); ++k) {
     if ((r.samples[k].toolEvents & kGraspStarted) != 0) {
@@ -127,6 +129,36 @@ TEST(ReplayCapture, GivesTheRecordedForcesAndTheLatticeAtTheTicksAskedFor) {
   EXPECT_NEAR(tipMoved.z(), 10.0, 1e-6);
   const Eigen::Vector3d opMoved = held.lattice.positions.col(op) - start.lattice.positions.col(op);
   EXPECT_LT((opMoved - tipMoved).norm(), 1e-9);
+}
+
+TEST(ReplayCapture, HandsEachLatticeOverOnItsRecordedTick) {
+  SphereScene scene;
+  // As a live session: the grasp handed over 3 ticks after its press (made reproducible by
+  // an inline run told to hand over there).
+  const std::uint64_t press = makeRecording(scene.bvh).graspStart;
+  ToolSettings late = inlineTools();
+  late.handoverTicks = {press + 3};
+  const Recording rec = makeRecording(scene.bvh, late);
+  ASSERT_EQ(rec.graspStart, press + 3);
+  ASSERT_EQ(rec.samples[press + 2].tool, ToolState::Building);
+
+  const std::vector<std::uint64_t> ticks = {press + 2, press + 3, rec.lastHeld};
+  const std::vector<CapturedFrame> frames = captureReplay(
+      scene.bvh, ToolSettings{}, ServoSettings{}, rec.samples, phantomPremium15_6Dof(), ticks);
+  ASSERT_EQ(frames.size(), 3u);
+  for (std::size_t i = 0; i < frames.size(); ++i) {
+    const ServoSample& recorded = rec.samples[ticks[i]];
+    EXPECT_EQ(frames[i].sample.tool, recorded.tool) << "tick " << ticks[i];
+    EXPECT_EQ(frames[i].sample.graspId, recorded.graspId) << "tick " << ticks[i];
+    EXPECT_EQ(vec(frames[i].sample.force_mN), vec(recorded.force_mN)) << "tick " << ticks[i];
+    EXPECT_EQ(vec(frames[i].sample.torque_mNmm), vec(recorded.torque_mNmm)) << "tick " << ticks[i];
+  }
+  EXPECT_EQ(frames[0].lattice.nodes, 0);  // still being built
+  EXPECT_EQ(frames[0].model, nullptr);
+  EXPECT_GT(frames[1].lattice.nodes, 0);
+  ASSERT_NE(frames[1].model, nullptr);
+  EXPECT_EQ(frames[1].model->id, rec.samples[press + 3].graspId);
+  EXPECT_GT(vec(rec.samples[rec.lastHeld].force_mN).norm(), 100.0);
 }
 
 TEST(ReplayCapture, NoTicksGiveNoFrames) {

@@ -243,6 +243,67 @@ TEST(ServoLoop, ReplayReproducesTheRecordedForcesExactly) {
   EXPECT_GT(peak, 500.0);  // a real pull, not zeros compared with zeros
 }
 
+// Three grasps near the top, pulled, one twisted, each let go to relax: 3.7 s at 1 kHz.
+const char* kThreeGrasps = R"({"start": {"position_mm": [0, 0, 60]}, "steps": [
+  {"grasp_at_mm": [0, 0, 46], "approach_s": 0.2}, {"move_mm": [0, 0, 5], "over_s": 0.5},
+  {"hold_s": 0.2}, {"release": true}, {"hold_s": 0.3},
+  {"grasp_at_mm": [5, 0, 46], "approach_s": 0.2}, {"move_mm": [3, 0, 3], "over_s": 0.5},
+  {"twist_deg": 20, "axis": [0, 0, 1], "over_s": 0.3}, {"release": true}, {"hold_s": 0.3},
+  {"grasp_at_mm": [0, 5, 46], "approach_s": 0.2}, {"move_mm": [0, 0, 6], "over_s": 0.6},
+  {"release": true}, {"hold_s": 0.4}]})";
+
+TEST(ServoLoop, AReplayOfLateHandoversReproducesTheRecordedForcesExactly) {
+  SphereScene scene;
+  ScriptedDevice scripted(parseKeyframeScript(kThreeGrasps, "three_grasps.json"),
+                          phantomPremium15_6Dof());
+  ServoSettings settings;
+  settings.ringCapacity = 8192;
+  // As a live session: built beside the loop, each lattice handed over some ticks after its
+  // press, however long the builder thread takes.
+  std::vector<ServoSample> live(8192);
+  {
+    ServoLoop loop(scripted, scene.bvh, tools(true), settings);
+    while (!scripted.finished()) {
+      loop.tick();
+      if (loop.tools().state() == ToolState::Building) {
+        std::this_thread::sleep_for(std::chrono::microseconds(200));
+      }
+    }
+    live.resize(loop.samples().pop(live.data(), live.size()));
+  }
+  ASSERT_GT(live.size(), 3600u);
+  // Three grasps, each met later than the tick its button closed.
+  std::vector<std::size_t> presses, starts;
+  for (std::size_t k = 1; k < live.size(); ++k) {
+    if (live[k].buttons == 1u && live[k - 1].buttons == 0u) presses.push_back(k);
+    if ((live[k].toolEvents & kGraspStarted) != 0) starts.push_back(k);
+  }
+  ASSERT_EQ(presses.size(), 3u);
+  ASSERT_EQ(starts.size(), 3u);
+  for (std::size_t g = 0; g < 3; ++g) EXPECT_GT(starts[g], presses[g]) << "grasp " << g;
+
+  ToolSettings replayTools = tools(false);
+  replayTools.handoverTicks = handoverTicks(live);
+  EXPECT_EQ(replayTools.handoverTicks.size(), 3u);
+  ReplayDevice replay(live, phantomPremium15_6Dof());
+  ServoLoop loop(replay, scene.bvh, replayTools, settings);
+  std::vector<ServoSample> replayed(live.size());
+  for (std::size_t k = 0; k < live.size(); ++k) loop.tick();
+  ASSERT_EQ(loop.samples().pop(replayed.data(), replayed.size()), live.size());
+  double peak = 0.0, peakTorque = 0.0;
+  for (std::size_t k = 0; k < live.size(); ++k) {
+    ASSERT_EQ(vec(replayed[k].force_mN), vec(live[k].force_mN)) << "tick " << k;
+    ASSERT_EQ(vec(replayed[k].torque_mNmm), vec(live[k].torque_mNmm)) << "tick " << k;
+    ASSERT_EQ(replayed[k].tool, live[k].tool) << "tick " << k;
+    ASSERT_EQ(replayed[k].toolEvents, live[k].toolEvents) << "tick " << k;
+    ASSERT_EQ(replayed[k].graspId, live[k].graspId) << "tick " << k;
+    peak = std::max(peak, vec(live[k].force_mN).norm());
+    peakTorque = std::max(peakTorque, vec(live[k].torque_mNmm).norm());
+  }
+  EXPECT_GT(peak, 300.0);  // real pulls, not zeros compared with zeros
+  EXPECT_GT(peakTorque, 1.0);
+}
+
 TEST(ServoLoop, TorqueIsRenderedOnlyWhereTheDeviceCan) {
   SphereScene scene;
   ServoSettings settings;

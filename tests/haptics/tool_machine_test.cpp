@@ -42,8 +42,9 @@ TEST(ToolMachine, GraspPullReleaseRelaxAndDrop) {
   EXPECT_EQ(tools.state(), ToolState::Free);
   EXPECT_EQ(tools.grasp(), nullptr);
 
+  // Inline, the build reaches the tools on the tick that asks for it.
   ToolOutput out = tools.update(at(top, true));
-  EXPECT_EQ(out.events, kGraspStarted);
+  EXPECT_EQ(out.events, kGraspStarted | kBuildHandedOver);
   EXPECT_EQ(tools.state(), ToolState::Grasping);
   ASSERT_NE(tools.grasp(), nullptr);
   EXPECT_EQ(tools.graspId(), 1u);
@@ -75,12 +76,13 @@ TEST(ToolMachine, ButtonFarFromTheSurfaceMissesOnceAndDoesNotRetry) {
   SphereScene scene;
   ToolMachine tools(scene.bvh, inlineTools());
   const Eigen::Vector3d far(0, 0, 60.0);
-  EXPECT_EQ(tools.update(at(far, true)).events, kGraspMissed);
+  EXPECT_EQ(tools.update(at(far, true)).events, kGraspMissed | kBuildHandedOver);
   EXPECT_EQ(tools.state(), ToolState::Free);
   // Held, the button does not try again every tick, even once the surface is near.
   EXPECT_EQ(tools.update(at(Eigen::Vector3d(0, 0, 46.0), true)).events, 0u);
   EXPECT_EQ(tools.update(at(Eigen::Vector3d(0, 0, 46.0), false)).events, 0u);
-  EXPECT_EQ(tools.update(at(Eigen::Vector3d(0, 0, 46.0), true)).events, kGraspStarted);
+  EXPECT_EQ(tools.update(at(Eigen::Vector3d(0, 0, 46.0), true)).events,
+            kGraspStarted | kBuildHandedOver);
 }
 
 TEST(ToolMachine, ProbeModeIgnoresTheButton) {
@@ -217,7 +219,7 @@ TEST(ToolMachine, ProbePushesBackWhileItsLatticeIsBuiltBesideTheLoop) {
   tools.update(at(Eigen::Vector3d(0, 0, 46.0), false));
   // Enter and hold 2 mm deep at once, before the builder can have answered.
   ToolOutput out = tools.update(at(Eigen::Vector3d(0, 0, 44.9), false));
-  ASSERT_EQ(out.events, kContactStarted);
+  ASSERT_EQ(out.events, kContactStarted);  // asked for, not yet handed over
   EXPECT_EQ(tools.grasp(), nullptr);
   const Eigen::Vector3d n = tools.contactNormal();
   const double depth = -(Eigen::Vector3d(0, 0, 44.9) - tools.contactPoint()).dot(n);
@@ -235,7 +237,8 @@ TEST(ToolMachine, ProbePushesBackWhileItsLatticeIsBuiltBesideTheLoop) {
 TEST(ToolMachine, ButtonHeldAfterAMissStillProbes) {
   SphereScene scene;
   ToolMachine tools(scene.bvh, inlineTools());
-  EXPECT_EQ(tools.update(at(Eigen::Vector3d(0, 0, 60.0), true)).events, kGraspMissed);
+  EXPECT_EQ(tools.update(at(Eigen::Vector3d(0, 0, 60.0), true)).events,
+            kGraspMissed | kBuildHandedOver);
   int started = 0;
   ToolOutput out;
   for (double z = 60.0; z > 40.0; z -= 0.1) {
@@ -252,7 +255,8 @@ TEST(ToolMachine, APressOnABadReadingIsNotLost) {
   ToolMachine tools(scene.bvh, inlineTools());
   tools.update(at(Eigen::Vector3d(0, 0, 46.0), false));
   EXPECT_EQ(tools.update(at(Eigen::Vector3d(std::nan(""), 0, 46.0), true)).fresh, false);
-  EXPECT_EQ(tools.update(at(Eigen::Vector3d(0, 0, 46.0), true)).events, kGraspStarted);
+  EXPECT_EQ(tools.update(at(Eigen::Vector3d(0, 0, 46.0), true)).events,
+            kGraspStarted | kBuildHandedOver);
 }
 
 TEST(ToolMachine, GraspingFromAProbeKeepsProbingUntilTheGraspIsHandedOver) {
@@ -305,6 +309,63 @@ TEST(ToolMachine, TwistHoldsTheGripPointAndTurnsTheTissue) {
   EXPECT_NEAR((twist.force - Eigen::Vector3d(-4.0 * hold, 0, 0)).norm(), 0.0, 1e-9);
 }
 
+TEST(ToolMachine, AReplayHandsEachBuildOverOnItsRecordedTick) {
+  SphereScene scene;
+  const Eigen::Vector3d top(0, 0, 46.0);
+  ToolSettings settings = inlineTools();
+  // As a live session recorded them: the press on tick 1, its lattice handed over on tick 4;
+  // the probe's (tick 30) and the second grasp's (tick 40) on ticks 33 and 43.
+  settings.handoverTicks = {4, 33, 43};
+  ToolMachine tools(scene.bvh, settings);
+  EXPECT_EQ(tools.update(at(top, false)).events, 0u);  // tick 0
+  EXPECT_EQ(tools.update(at(top, true)).events, 0u);   // tick 1: asked for
+  for (int k = 2; k <= 3; ++k) {
+    const ToolOutput out = tools.update(at(top, true));
+    EXPECT_EQ(out.events, 0u) << "tick " << k;
+    EXPECT_EQ(out.wrench.force.norm(), 0.0) << "tick " << k;
+    EXPECT_EQ(tools.state(), ToolState::Building) << "tick " << k;
+  }
+  EXPECT_EQ(tools.update(at(top, true)).events, kGraspStarted | kBuildHandedOver);  // tick 4
+  EXPECT_EQ(tools.state(), ToolState::Grasping);
+  EXPECT_EQ(tools.graspId(), 1u);
+  // Let go (tick 5) and relax up to tick 28, then touch down 1 mm inside the top (tick 30).
+  tools.update(at(top, false));
+  for (int k = 6; k <= 28; ++k) tools.update(at(top + Eigen::Vector3d(0, 0, 5), false));
+  tools.update(at(Eigen::Vector3d(0, 0, 45.5), false));  // tick 29: outside, in the band
+  EXPECT_EQ(tools.update(at(Eigen::Vector3d(0, 0, 44.0), false)).events, kContactStarted);
+  for (int k = 31; k <= 32; ++k) {
+    tools.update(at(Eigen::Vector3d(0, 0, 44.0), false));
+    EXPECT_EQ(tools.grasp(), nullptr) << "tick " << k;  // the penalty carries the contact
+    EXPECT_EQ(tools.state(), ToolState::Probing) << "tick " << k;
+  }
+  EXPECT_EQ(tools.update(at(Eigen::Vector3d(0, 0, 44.0), false)).events, kBuildHandedOver);
+  EXPECT_EQ(tools.graspId(), 2u);  // tick 33: the probe's lattice
+  // Back out (tick 34), and a second grasp, pressed on tick 40, is met on tick 43.
+  for (int k = 34; k <= 39; ++k) tools.update(at(top + Eigen::Vector3d(0, 0, 5), false));
+  tools.update(at(top, true));
+  for (int k = 41; k <= 42; ++k) {
+    tools.update(at(top, true));
+    EXPECT_EQ(tools.state(), ToolState::Building) << "tick " << k;
+  }
+  EXPECT_EQ(tools.update(at(top, true)).events, kGraspStarted | kBuildHandedOver);
+  EXPECT_EQ(tools.graspId(), 3u);
+}
+
+TEST(ToolMachine, AReplayedBuildLetGoOfBeforeItsTickIsDropped) {
+  SphereScene scene;
+  const Eigen::Vector3d top(0, 0, 46.0);
+  ToolSettings settings = inlineTools();
+  settings.handoverTicks = {3};  // pressed on tick 0, let go on tick 2, handed over on tick 3
+  ToolMachine tools(scene.bvh, settings);
+  tools.update(at(top, true));
+  tools.update(at(top, true));
+  tools.update(at(top, false));
+  EXPECT_EQ(tools.state(), ToolState::Building);  // no lattice yet to let go of
+  EXPECT_EQ(tools.update(at(top, false)).events, kBuildHandedOver);
+  EXPECT_EQ(tools.state(), ToolState::Free);
+  EXPECT_EQ(tools.grasp(), nullptr);
+}
+
 TEST(ToolMachine, BesideBuildHandsOverWithoutAllocatingOnTheServoThread) {
   SphereScene scene;
   ToolSettings settings = inlineTools();
@@ -322,7 +383,7 @@ TEST(ToolMachine, BesideBuildHandsOverWithoutAllocatingOnTheServoThread) {
     ++building;
   }
   ASSERT_EQ(tools.state(), ToolState::Grasping);
-  EXPECT_EQ(out.events, kGraspStarted);
+  EXPECT_EQ(out.events, kGraspStarted | kBuildHandedOver);
   for (int k = 1; k <= 300; ++k) tools.update(at(top + Eigen::Vector3d(0, 0, 0.01 * k), true));
   tools.update(at(top, false));
   for (int k = 0; k < 20000 && tools.state() != ToolState::Free; ++k) {

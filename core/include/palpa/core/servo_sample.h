@@ -23,6 +23,10 @@ enum ToolEvent : std::uint32_t {
   kContactEnded = 1u << 5,
   kLatticeDropped = 1u << 6,  // relaxed to rest and freed
   kDeviceUnread = 1u << 7,    // the device gave no new state this tick
+  // A lattice build's result reached the tools this tick: beside the loop, the tick it was
+  // handed over (1-5 ticks after the request); inline, the tick that asked for it. A replay
+  // hands each build over on its recorded tick (haptics::handoverTicks).
+  kBuildHandedOver = 1u << 8,
 };
 
 const char* toolStateName(ToolState state) noexcept;

@@ -26,9 +26,9 @@ struct CapturedFrame {
 };
 
 // Replays `samples` (one per tick, as recorded) through an inline ServoLoop with a ReplayDevice
-// and inline grasp builds (tools.buildBeside is forced false: a session recorded with inline
-// builds is reproduced exactly; in a live one the lattices were handed over a tick or two
-// after the grasp began, so its replay differs there), and keeps the lattice state after each tick
+// and inline grasp builds, each handed over on its recorded tick (tools.handoverTicks is set
+// from the samples, so a live session is reproduced exactly, as an offline one is; a recording
+// without handover bits builds on the tick that asks), and keeps the lattice state after each tick
 // listed in `ticks` (indices into samples; out-of-range ones are ignored, a repeated one is kept
 // once). The frames come in ascending tick order, and the replay stops after the last tick asked
 // for. Offline: it allocates freely, and throws what the loop's constructor throws.

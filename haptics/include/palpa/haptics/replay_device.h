@@ -1,5 +1,7 @@
 #pragma once
 
+#include <cstdint>
+#include <span>
 #include <vector>
 
 #include "palpa/haptics/device.h"
@@ -8,9 +10,10 @@
 namespace palpa::haptics {
 
 // Plays back the stylus of a recorded session, one sample per read(): the pose, buttons and
-// the device's clock as recorded, with the velocity the recording implies. Through an inline
-// servo loop (lattices built inside the tick) the same build reproduces the recorded forces
-// exactly. The wrenches it is sent are kept, to compare with the recording.
+// the device's clock as recorded, with the velocity the recording implies. Through a servo loop
+// whose tools hand each build over on its recorded tick (ToolSettings::handoverTicks, from
+// handoverTicks below) the same build reproduces the recorded forces exactly, of a live
+// session too. The wrenches it is sent are kept, to compare with the recording.
 class ReplayDevice final : public Device {
  public:
   ReplayDevice(std::vector<ServoSample> samples, DeviceInfo info);
@@ -29,5 +32,10 @@ class ReplayDevice final : public Device {
   std::size_t m_next = 0;
   core::Wrench m_lastWrench;
 };
+
+// The ticks on which a recorded session's builds reached the tools: the indices of its samples
+// with kBuildHandedOver, ascending, for ToolSettings::handoverTicks. Empty for a recording
+// without the bit (made before it was recorded): its replay then builds inline.
+std::vector<std::uint64_t> handoverTicks(std::span<const ServoSample> samples);
 
 }  // namespace palpa::haptics

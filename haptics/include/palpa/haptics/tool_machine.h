@@ -2,6 +2,7 @@
 
 #include <cstdint>
 #include <memory>
+#include <vector>
 
 #include "palpa/core/grasp.h"
 #include "palpa/core/mesh_bvh.h"
@@ -22,6 +23,11 @@ struct ToolSettings {
   ToolMode mode = ToolMode::Grasp;
   core::GraspSettings grasp;
   bool buildBeside = true;  // build lattices on the builder thread (false: inline, reproducible)
+  // A replay's: the update indices (ticks from 0, ascending) on which the recorded session's
+  // builds reached the tools (haptics::handoverTicks). When not empty, builds run inline, but
+  // each is held until its recorded tick, so that the replay of a live session meets every
+  // lattice on the tick the live loop did; buildBeside is then ignored.
+  std::vector<std::uint64_t> handoverTicks;
   // Probe: deeper than this the tip meets a wall at wallStiffness instead of more tissue, so
   // that the local lattice is never driven past its own region. <= 0: a quarter of the region.
   double probeMaxDepth_mm = 0.0;
@@ -54,7 +60,7 @@ struct ToolOutput {
 // crossed the surface, along the (angle-weighted) normal there, so the tip cannot pop out
 // through the far side; past probeMaxDepth_mm a stiff wall takes over from the tissue. The
 // contact is one-sided: the tissue never pulls the tool in. update() allocates nothing when
-// the builder works beside the loop.
+// the builder works beside the loop (a replay's builds, inline, do).
 class ToolMachine {
  public:
   ToolMachine(const core::MeshBvh& bvh, const ToolSettings& settings);
@@ -83,6 +89,12 @@ class ToolMachine {
  private:
   enum class Purpose : std::uint8_t { Grasp, Probe };
 
+  bool replaying() const noexcept { return !m_settings.handoverTicks.empty(); }
+  // Replaying: whether this tick is the next recorded handover.
+  bool handoverDue() noexcept;
+  // The pending build's result, if it reaches the tools now: from the builder's ring beside
+  // the loop, or, replaying, the held inline build on its recorded tick.
+  bool handedOver(BuildResult& out) noexcept;
   void requestBuild(const core::Pose& tip, Purpose purpose, ToolOutput& out) noexcept;
   void adopt(const BuildResult& result, ToolOutput& out) noexcept;
   void drop() noexcept;
@@ -99,7 +111,12 @@ class ToolMachine {
   core::Grasp* m_grasp = nullptr;  // owned; freed through the builder
   std::uint64_t m_graspId = 0;     // of m_grasp
   std::uint64_t m_nextId = 0;
-  std::uint64_t m_pendingId = 0;  // 0: no build pending
+  std::uint64_t m_pendingId = 0;   // 0: no build pending
+  std::uint64_t m_updates = 0;     // update() calls so far
+  std::uint64_t m_tick = 0;        // this update's index, from 0
+  std::size_t m_nextHandover = 0;  // replaying: into settings.handoverTicks
+  BuildResult m_held;              // replaying: the pending build, until its tick
+  bool m_holding = false;
   Purpose m_pending = Purpose::Grasp;
   core::Pose m_pendingTip;  // the tip when the pending build was asked for
   core::Pose m_gripTip;     // the tip when the current grasp was asked for
