@@ -73,6 +73,14 @@ int runScore(const ScoreOptions& o) {
     std::printf("%d session(s) left running by a process that died are now marked interrupted\n",
                 store.interruptedAtOpen());
   }
+  if (store.spilledSamplesMergedAtOpen() > 0 && !o.quiet) {
+    std::printf("%llu spilled sample(s) of an earlier recording merged into its session\n",
+                static_cast<unsigned long long>(store.spilledSamplesMergedAtOpen()));
+  }
+  if (!store.spillErrorAtOpen().empty()) {
+    std::fprintf(stderr, "palpa score: a spill file is left unmerged: %s\n",
+                 store.spillErrorAtOpen().c_str());
+  }
   // What to replay, and the scenario and organ it ran with.
   std::optional<SessionScene> replayed;
   if (o.replay > 0) replayed = loadSessionScene(store, dbPath, o.replay, o.organ, o.source);
@@ -175,12 +183,18 @@ int runScore(const ScoreOptions& o) {
   if (rec.errors > 0) {
     std::fprintf(stderr,
                  "palpa score: %llu recording error(s), last: %s; %llu sample(s) not "
-                 "written\n",
+                 "written (%llu of them in a spill file beside the database, merged at its "
+                 "next open), %llu dropped\n",
                  static_cast<unsigned long long>(rec.errors), rec.lastError.c_str(),
-                 static_cast<unsigned long long>(rec.samplesPending));
+                 static_cast<unsigned long long>(rec.samplesPending),
+                 static_cast<unsigned long long>(rec.samplesSpilled),
+                 static_cast<unsigned long long>(rec.samplesDropped));
+  }
+  if (!rec.spillError.empty()) {
+    std::fprintf(stderr, "palpa score: the spill file failed too: %s\n", rec.spillError.c_str());
   }
   const bool interrupted = g_interrupted.load();
-  const bool lost = rec.samplesPending > 0 || stats.ringOverflows > 0;
+  const bool lost = rec.samplesPending > 0 || rec.samplesDropped > 0 || stats.ringOverflows > 0;
   std::vector<data::Metric> metrics;
   const data::Score score = finishSession(store, session, scenario, interrupted, lost, metrics);
   const std::vector<core::ServoSample> samples = store.samples(session);

@@ -431,7 +431,7 @@ int runTrain(const TrainOptions& o) {
   if (record) {
     recorder->stop();
     const data::RecorderStats rec = recorder->stats();
-    const bool lost = rec.samplesPending > 0 || stats.ringOverflows > 0;
+    const bool lost = rec.samplesPending > 0 || rec.samplesDropped > 0 || stats.ringOverflows > 0;
     std::vector<data::Metric> metrics;
     const data::Score score =
         finishSession(*store, session, *scenario, g_stop.load(), lost, metrics);

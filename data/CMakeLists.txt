@@ -4,6 +4,7 @@ add_library(palpa_data
   src/metrics.cpp
   src/process_identity.cpp
   src/recorder.cpp
+  src/sample_spill.cpp
   src/scenario.cpp
   src/schema.cpp
   src/scoring.cpp

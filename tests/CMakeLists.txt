@@ -48,6 +48,7 @@ set(PALPA_TEST_LIBS palpa_data palpa_haptics)
 palpa_test(palpa_data_tests data/session_store_test.cpp data/recorder_test.cpp
   data/scenario_test.cpp data/metrics_test.cpp data/scoring_test.cpp)
 target_link_libraries(palpa_data_tests PRIVATE SQLite::SQLite3)
+target_sources(palpa_data_tests PRIVATE data/sample_spill_test.cpp)
 
 set(PALPA_TEST_LIBS palpa_organs)
 palpa_test(palpa_organs_tests organs/mesh_loader_test.cpp organs/surface_on_shared_meshes_test.cpp

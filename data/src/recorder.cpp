@@ -1,11 +1,14 @@
 #include "palpa/data/recorder.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <exception>
 #include <string>
 #include <utility>
+
+#include "sample_spill.h"
 
 namespace palpa::data {
 namespace {
@@ -40,9 +43,12 @@ Recorder::Recorder(const std::string& dbPath, std::int64_t session,
       m_session(session),
       m_ring(ring),
       m_settings(settings),
-      m_batch(settings.batch > 0 ? settings.batch : 1) {
+      m_batch(settings.batch > 0 ? settings.batch : 1),
+      m_spill(std::make_unique<SampleSpill>(dbPath, session)) {
   // A missing session fails here, not at every flush.
   m_store.session(session);
+  m_settings.pendingCap = std::max<std::size_t>(m_settings.pendingCap, 1);
+  m_pending.reserve(m_settings.pendingCap);  // all the memory pending samples will take
 }
 
 Recorder::~Recorder() {
@@ -67,7 +73,7 @@ void Recorder::stop() {
   }
   m_wake.notify_all();
   if (m_thread.joinable()) m_thread.join();
-  drainAndWrite();  // what the servo pushed before stop(), and a last try for what is pending
+  drainAndWrite(true);  // what the servo pushed before stop(), and a last try for what is pending
 }
 
 void Recorder::flush() {
@@ -131,48 +137,115 @@ void Recorder::take(const core::ServoSample& s) {
   }
   if (!names.empty()) m_pendingEvents.push_back({t_us, "safety", std::move(names)});
   m_pending.push_back(s);
+  m_peak = std::max<std::uint64_t>(m_peak, m_pending.size());
   m_last = s;
   m_haveLast = true;
 }
 
-void Recorder::drainAndWrite() noexcept {
-  std::lock_guard<std::mutex> lock(m_writeMutex);
+std::string Recorder::offload(bool makeRoom) {
   std::string error;
-  std::uint64_t written = 0;
   try {
-    // At most one ring's worth per flush, so a producer faster than the drain cannot hold the
-    // recorder here; after the servo has stopped that is everything it pushed.
-    std::size_t drained = 0;
-    while (drained < m_ring.capacity()) {
-      const std::size_t n = m_ring.pop(m_batch.data(), m_batch.size());
-      if (n == 0) break;
-      for (std::size_t k = 0; k < n; ++k) take(m_batch[k]);
-      drained += n;
-    }
-    if (!m_pending.empty() || !m_pendingEvents.empty()) {
-      // One transaction; on failure it is rolled back and everything stays pending.
-      m_store.appendBatch(m_session, m_pending, m_pendingEvents);
-      written = m_pending.size();
-      m_pending.clear();
-      m_pendingEvents.clear();
-    } else {
-      return;
-    }
+    m_spill->append(m_pending, m_pendingEvents, m_batch.size());
+    m_pending.clear();
+    m_pendingEvents.clear();
+    return error;
   } catch (const std::exception& e) {
     error = e.what();
-    if (error.empty()) error = "unknown error";
   } catch (...) {
     error = "unknown error";
   }
+  if (error.empty()) error = "unknown error";
+  if (makeRoom && !m_pending.empty()) {
+    // A quarter of the cap at a time (2 s at 1 kHz by default): room for the next flushes,
+    // and the most recent samples kept.
+    const std::size_t n = std::max<std::size_t>(m_settings.pendingCap / 4, 1);
+    const std::size_t dropped = std::min(n, m_pending.size());
+    const core::ServoSample& first = m_pending.front();
+    const core::ServoSample& lastDropped = m_pending[dropped - 1];
+    m_pendingEvents.push_back({microseconds(first.time_s), "error",
+                               std::to_string(dropped) + " samples dropped, ticks " +
+                                   std::to_string(first.tick) + " to " +
+                                   std::to_string(lastDropped.tick) +
+                                   " (neither the database nor the spill file took them)"});
+    m_pending.erase(m_pending.begin(), m_pending.begin() + static_cast<std::ptrdiff_t>(dropped));
+    m_dropped += dropped;
+  }
+  return error;
+}
+
+void Recorder::drainAndWrite(bool last) noexcept {
+  std::lock_guard<std::mutex> lock(m_writeMutex);
+  std::string error;       // the database's refusal, if any: no other write is tried after it
+  std::string spillError;  // the spill file's
+  std::uint64_t written = 0;
+  std::uint64_t committed = 0;
+  bool tried = false;
+  const auto attempt = [&](auto&& write) {
+    tried = true;
+    try {
+      write();
+      ++committed;
+      return;
+    } catch (const std::exception& e) {
+      error = e.what();
+    } catch (...) {
+    }
+    if (error.empty()) error = "unknown error";
+  };
+  try {
+    // The spill holds older samples than memory, so it goes first and memory waits for it:
+    // the database never holds a tick past a spilled one, which the merge's skip relies on.
+    if (!m_spill->empty()) attempt([&] { written += m_spill->mergeInto(m_store, m_batch); });
+    // At most one ring's worth per flush, so a producer faster than the drain cannot hold the
+    // recorder here; after the servo has stopped that is everything it pushed. Memory takes
+    // at most pendingCap at a time: at the cap it is written, or spilled while the database
+    // refuses.
+    const std::size_t cap = m_settings.pendingCap;
+    std::size_t drained = 0;
+    for (;;) {
+      std::size_t n = 0;
+      if (drained < m_ring.capacity() && m_pending.size() < cap) {
+        n = m_ring.pop(m_batch.data(), std::min(m_batch.size(), cap - m_pending.size()));
+        for (std::size_t k = 0; k < n; ++k) take(m_batch[k]);
+        drained += n;
+      }
+      const bool full = m_pending.size() >= cap;
+      if (n > 0 && !full) continue;
+      if (error.empty() && (!m_pending.empty() || !m_pendingEvents.empty())) {
+        // One transaction; on failure it is rolled back and everything stays pending.
+        attempt([&] {
+          m_store.appendBatch(m_session, m_pending, m_pendingEvents);
+          written += m_pending.size();
+          m_pending.clear();
+          m_pendingEvents.clear();
+        });
+      }
+      if (!error.empty() && (full || last)) {
+        std::string refused = offload(full);
+        if (!refused.empty()) spillError = std::move(refused);
+      }
+      if (!full) break;
+    }
+  } catch (const std::exception& e) {
+    tried = true;
+    error = e.what();
+  } catch (...) {
+    tried = true;
+    error = "unknown error";
+  }
+  if (!tried) return;
   std::lock_guard<std::mutex> statsLock(m_statsMutex);
-  if (error.empty()) {
-    m_stats.samplesWritten += written;
-    ++m_stats.transactions;
-  } else {
+  m_stats.samplesWritten += written;
+  m_stats.transactions += committed;
+  if (!error.empty()) {
     ++m_stats.errors;
     m_stats.lastError = std::move(error);
   }
-  m_stats.samplesPending = m_pending.size();
+  if (!spillError.empty()) m_stats.spillError = std::move(spillError);
+  m_stats.samplesSpilled = m_spill->samples();
+  m_stats.samplesPending = m_pending.size() + m_spill->samples();
+  m_stats.samplesDropped = m_dropped;
+  m_stats.pendingPeak = m_peak;
 }
 
 }  // namespace palpa::data

@@ -12,6 +12,7 @@
 
 #include "palpa/core/load_error.h"
 #include "process_identity.h"
+#include "sample_spill.h"
 #include "schema.h"
 #include "sqlite_db.h"
 #include "sqlite_statement.h"
@@ -204,6 +205,8 @@ struct SessionStore::Impl {
 
   SqliteDb db;
   int interrupted = 0;
+  std::uint64_t spillMerged = 0;
+  std::string spillError;
 
  private:
   // Prepared once per connection; declared after db, so they are finalized before it closes.
@@ -230,7 +233,10 @@ std::string SessionStore::defaultPath() {
   return home + "/.local/share/palpa/palpa.db";
 }
 
-SessionStore::SessionStore(const std::string& path) : m_impl(std::make_unique<Impl>(path)) {}
+SessionStore::SessionStore(const std::string& path) : m_impl(std::make_unique<Impl>(path)) {
+  // After the dead sessions are marked, through this object's own appendBatch.
+  m_impl->spillMerged = mergeLeftoverSpills(*this, m_impl->spillError);
+}
 
 SessionStore::~SessionStore() = default;
 
@@ -240,6 +246,14 @@ const std::string& SessionStore::path() const noexcept {
 
 int SessionStore::interruptedAtOpen() const noexcept {
   return m_impl->interrupted;
+}
+
+std::uint64_t SessionStore::spilledSamplesMergedAtOpen() const noexcept {
+  return m_impl->spillMerged;
+}
+
+const std::string& SessionStore::spillErrorAtOpen() const noexcept {
+  return m_impl->spillError;
 }
 
 std::int64_t SessionStore::trainee(const std::string& name) {
@@ -423,6 +437,13 @@ std::vector<core::ServoSample> SessionStore::samples(std::int64_t session) const
   std::vector<core::ServoSample> out;
   while (query.step()) out.push_back(readSample(query));
   return out;
+}
+
+std::optional<std::uint64_t> SessionStore::lastTick(std::int64_t session) const {
+  SqliteStatement query(m_impl->db, "SELECT max(tick) FROM samples WHERE session_id = ?1");
+  query.bind(1, session);
+  if (!query.step() || query.isNull(0)) return std::nullopt;
+  return static_cast<std::uint64_t>(query.columnInt(0));
 }
 
 std::vector<SessionEvent> SessionStore::events(std::int64_t session) const {

@@ -1,15 +1,25 @@
 // The recorder thread: every sample a producer pushes is written once (5 s at 1 kHz) and the
 // pushes allocate nothing, events are derived from the samples' bits as they begin, stop()
 // drains the ring, and a full disk or a read-only database is survived: errors counted,
-// samples kept and written once possible.
+// samples kept and written once possible, in memory up to the cap and in the spill file
+// beyond it, which is merged once the database takes writes again or, after a crash, at the
+// next open.
 #include "palpa/data/recorder.h"
 
 #include <gtest/gtest.h>
 
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
 #include <chrono>
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
 #include <thread>
 #include <vector>
 
+#include "../../data/src/sample_spill.h"
 #include "alloc_counter.h"
 #include "palpa/core/load_error.h"
 #include "store_test_support.h"
@@ -293,6 +303,208 @@ TEST(Recorder, AReadOnlyDatabaseIsReportedWithoutACrash) {
   EXPECT_EQ(stats.samplesPending, 1100u);
   EXPECT_EQ(stats.samplesWritten, 0u);
   EXPECT_EQ(ticksOf(path, session).rows, 0);
+}
+
+// A sample as sampleAt(tick) made it, after the spill and the database: the fields that
+// would show a shifted record or a torn one.
+void expectSampleOfTick(const core::ServoSample& s, std::uint64_t tick) {
+  const core::ServoSample made = sampleAt(tick);
+  EXPECT_EQ(s.tick, tick);
+  EXPECT_EQ(s.time_s, made.time_s) << tick;
+  EXPECT_EQ(s.force_mN[2], made.force_mN[2]) << tick;
+  EXPECT_EQ(s.orientation[3], made.orientation[3]) << tick;
+  EXPECT_EQ(s.busy_us, made.busy_us) << tick;
+  EXPECT_EQ(s.graspId, made.graspId) << tick;
+}
+
+TEST(Recorder, AMinuteOfFullDiskSpillsBeyondTheCapAndMergesInTickOrder) {
+  TempDir dir;
+  const std::string path = dir.file("r.db");
+  const std::int64_t session = beginSession(path);
+  const std::string spill = SampleSpill::pathFor(path, session);
+  core::SpscRing<core::ServoSample> ring(8192);
+  const RecorderSettings settings;  // the stated cap
+  ASSERT_EQ(settings.pendingCap, 8192u);
+  Recorder recorder(path, session, ring, settings);
+  pushTicks(ring, 0, 500);
+  recorder.flush();
+  ASSERT_EQ(recorder.stats().samplesWritten, 500u);
+
+  // 60 s at 1 kHz with the file unable to grow, flushed every 100 ms as the thread does; a
+  // grasp begins and ends within it, so its events go through the spill too.
+  recorder.restrictForTests(1, false);
+  std::uint64_t tick = 500;
+  for (int flush = 0; flush < 600; ++flush) {
+    for (int k = 0; k < 100; ++k, ++tick) {
+      core::ServoSample s = sampleAt(tick);
+      if (tick == 20000) s.toolEvents = core::kGraspStarted;
+      if (tick == 45000) s.toolEvents = core::kGraspEnded;
+      push(ring, s);
+    }
+    recorder.flush();
+    const RecorderStats stats = recorder.stats();
+    ASSERT_LE(stats.pendingPeak, settings.pendingCap) << "flush " << flush;
+    ASSERT_LE(stats.samplesPending - stats.samplesSpilled, settings.pendingCap) << flush;
+    ASSERT_EQ(stats.samplesPending, tick - 500) << "flush " << flush;
+    ASSERT_EQ(stats.samplesDropped, 0u) << "flush " << flush;
+    if (flush == 300) {
+      // Spilled, and another open beside the live recorder leaves its spill alone.
+      EXPECT_GT(stats.samplesSpilled, 0u);
+      EXPECT_TRUE(std::filesystem::exists(spill));
+      SessionStore other(path);
+      EXPECT_EQ(other.spilledSamplesMergedAtOpen(), 0u);
+      EXPECT_TRUE(other.spillErrorAtOpen().empty()) << other.spillErrorAtOpen();
+      EXPECT_TRUE(std::filesystem::exists(spill));
+      EXPECT_EQ(ticksOf(path, session).rows, 500);
+    }
+  }
+  RecorderStats stats = recorder.stats();
+  EXPECT_EQ(stats.errors, 600u);
+  EXPECT_NE(stats.lastError.find("full"), std::string::npos) << stats.lastError;
+  EXPECT_TRUE(stats.spillError.empty()) << stats.spillError;
+  EXPECT_EQ(stats.pendingPeak, settings.pendingCap);  // memory filled to the cap, never past
+  // All but what memory holds is in the spill, whole caps of it.
+  EXPECT_EQ(stats.samplesSpilled, 60000u / settings.pendingCap * settings.pendingCap);
+  EXPECT_EQ(ticksOf(path, session).rows, 500);
+
+  recorder.restrictForTests(0, false);  // room again
+  pushTicks(ring, 60500, 100);
+  recorder.flush();
+  stats = recorder.stats();
+  EXPECT_EQ(stats.samplesWritten, 60600u);
+  EXPECT_EQ(stats.samplesPending, 0u);
+  EXPECT_EQ(stats.samplesSpilled, 0u);
+  EXPECT_EQ(stats.errors, 600u);
+  EXPECT_FALSE(std::filesystem::exists(spill));
+  const TickSpan ticks = ticksOf(path, session);
+  EXPECT_EQ(ticks.rows, 60600);
+  EXPECT_EQ(ticks.distinct, 60600);
+  EXPECT_EQ(ticks.lowest, 0);
+  EXPECT_EQ(ticks.highest, 60599);
+  SessionStore store(path);
+  EXPECT_EQ(store.session(session).samples, 60600);
+  const std::vector<core::ServoSample> samples = store.samples(session);
+  ASSERT_EQ(samples.size(), 60600u);
+  for (std::uint64_t k = 0; k < samples.size(); k += 997) expectSampleOfTick(samples[k], k);
+  expectSampleOfTick(samples.back(), 60599);
+  const std::vector<SessionEvent> events = store.events(session);
+  ASSERT_EQ(events.size(), 2u);
+  EXPECT_EQ(events[0].kind, "grasp_start");
+  EXPECT_EQ(events[0].t_us, std::llround(sampleAt(20000).time_s * 1e6));
+  EXPECT_EQ(events[1].kind, "grasp_end");
+  EXPECT_EQ(events[1].t_us, std::llround(sampleAt(45000).time_s * 1e6));
+}
+
+TEST(Recorder, ASpillThatCannotBeWrittenKeepsTheNewestAndCountsTheDropped) {
+  TempDir dir;
+  const std::string path = dir.file("r.db");
+  const std::int64_t session = beginSession(path);
+  core::SpscRing<core::ServoSample> ring(4096);
+  RecorderSettings settings;
+  settings.pendingCap = 1000;
+  settings.batch = 100;
+  Recorder recorder(path, session, ring, settings);
+  pushTicks(ring, 0, 100);
+  recorder.flush();
+  // A folder where the spill file is staged (SampleSpill writes "<spill>.new" and renames
+  // it): no file can be opened there, by root either.
+  const std::string blocker = SampleSpill::pathFor(path, session) + ".new";
+  std::filesystem::create_directories(blocker);
+  recorder.restrictForTests(1, false);
+  for (std::uint64_t first = 100; first < 5100; first += 500) {
+    pushTicks(ring, first, 500);
+    recorder.flush();
+    ASSERT_LE(recorder.stats().pendingPeak, settings.pendingCap);
+  }
+  RecorderStats stats = recorder.stats();
+  EXPECT_NE(stats.lastError.find("full"), std::string::npos) << stats.lastError;
+  EXPECT_NE(stats.spillError.find(blocker), std::string::npos) << stats.spillError;
+  EXPECT_EQ(stats.samplesSpilled, 0u);
+  EXPECT_GT(stats.samplesDropped, 0u);
+  EXPECT_EQ(stats.samplesDropped + stats.samplesPending, 5000u);  // every sample accounted for
+  EXPECT_LE(stats.samplesPending, settings.pendingCap);
+  const std::uint64_t dropped = stats.samplesDropped;
+
+  std::filesystem::remove(blocker);
+  recorder.restrictForTests(0, false);
+  pushTicks(ring, 5100, 10);
+  recorder.stop();
+  stats = recorder.stats();
+  EXPECT_EQ(stats.samplesPending, 0u);
+  EXPECT_EQ(stats.samplesDropped, dropped);
+  // The oldest went, the newest stayed: ticks 0..99, then a gap, then all up to 5109.
+  const TickSpan ticks = ticksOf(path, session);
+  EXPECT_EQ(ticks.rows, static_cast<std::int64_t>(5110 - dropped));
+  EXPECT_EQ(ticks.highest, 5109);
+  RawDb db(path);
+  EXPECT_EQ(db.integer("SELECT min(tick) FROM samples WHERE tick >= 100"),
+            static_cast<std::int64_t>(100 + dropped));
+  // And the session says so: its error events add up to what was dropped.
+  SessionStore store(path);
+  std::uint64_t told = 0;
+  for (const SessionEvent& e : store.events(session)) {
+    ASSERT_EQ(e.kind, "error");
+    ASSERT_NE(e.detail.find("samples dropped"), std::string::npos) << e.detail;
+    told += std::stoull(e.detail);
+  }
+  EXPECT_EQ(told, dropped);
+}
+
+TEST(Recorder, ASpillLeftByAKilledProcessIsMergedAtTheNextOpen) {
+  TempDir dir;
+  const std::string path = dir.file("r.db");
+  const pid_t child = fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) {
+    // The recording process: its session, 500 samples written, then 20,000 with the disk
+    // full (two caps spilled, the rest in memory), then SIGKILL mid-session.
+    try {
+      const std::int64_t session = beginSession(path);
+      core::SpscRing<core::ServoSample> ring(4096);
+      Recorder recorder(path, session, ring);
+      pushTicks(ring, 0, 500);
+      recorder.flush();
+      recorder.restrictForTests(1, false);
+      for (std::uint64_t first = 500; first < 20500; first += 1000) {
+        pushTicks(ring, first, 1000);
+        recorder.flush();
+      }
+      if (recorder.stats().samplesSpilled != 16384) _exit(4);
+      kill(getpid(), SIGKILL);
+    } catch (...) {
+    }
+    _exit(3);
+  }
+  int status = 0;
+  ASSERT_EQ(waitpid(child, &status, 0), child);
+  ASSERT_TRUE(WIFSIGNALED(status)) << "the child exited with " << WEXITSTATUS(status);
+  ASSERT_EQ(WTERMSIG(status), SIGKILL);
+  std::int64_t session = 0;
+  {
+    RawDb db(path);  // a bare connection: no interrupted marking, no merge
+    session = db.integer("SELECT id FROM sessions");
+    EXPECT_EQ(db.integer("SELECT count(*) FROM samples"), 500);
+  }
+  const std::string spill = SampleSpill::pathFor(path, session);
+  ASSERT_TRUE(std::filesystem::exists(spill));
+
+  SessionStore store(path);
+  EXPECT_EQ(store.interruptedAtOpen(), 1);
+  EXPECT_EQ(store.spilledSamplesMergedAtOpen(), 16384u);
+  EXPECT_TRUE(store.spillErrorAtOpen().empty()) << store.spillErrorAtOpen();
+  EXPECT_FALSE(std::filesystem::exists(spill));
+  EXPECT_EQ(store.session(session).status, "interrupted");
+  EXPECT_EQ(store.session(session).samples, 500 + 16384);
+  // What the spill held follows what was written, tick for tick; memory's share died.
+  const TickSpan ticks = ticksOf(path, session);
+  EXPECT_EQ(ticks.rows, 500 + 16384);
+  EXPECT_EQ(ticks.distinct, ticks.rows);
+  EXPECT_EQ(ticks.lowest, 0);
+  EXPECT_EQ(ticks.highest, 500 + 16384 - 1);
+  const std::vector<core::ServoSample> samples = store.samples(session);
+  for (std::uint64_t k = 0; k < samples.size(); k += 499) expectSampleOfTick(samples[k], k);
+  SessionStore again(path);
+  EXPECT_EQ(again.spilledSamplesMergedAtOpen(), 0u);
 }
 
 TEST(Recorder, RefusesASessionThatDoesNotExist) {

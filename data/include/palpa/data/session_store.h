@@ -63,7 +63,9 @@ struct SessionEvent {
 // The session database (SQLite, WAL, foreign keys on), one connection per object and per
 // thread. Opening creates the file and its folder if needed and migrates the schema to the
 // current version (PRAGMA user_version); sessions left "running" by a process that died are
-// then marked "interrupted". A session records its process as (boot id, pid, start time), so
+// then marked "interrupted", and the samples a recorder spilled beside the database while it
+// refused writes (data/src/sample_spill.h) and did not merge before its process ended are
+// merged into their sessions. A session records its process as (boot id, pid, start time), so
 // a session still being recorded, by this process or another, is never marked; a reused pid
 // or a reboot is told apart from the living owner. Every name and text is bound as a
 // parameter, never spliced into SQL. Errors throw palpa::LoadError naming the database file
@@ -83,6 +85,10 @@ class SessionStore {
 
   const std::string& path() const noexcept;
   int interruptedAtOpen() const noexcept;  // sessions this open marked interrupted
+  // Samples this open merged from spill files left beside the database, and why a spill that
+  // is left could not be merged (empty if none).
+  std::uint64_t spilledSamplesMergedAtOpen() const noexcept;
+  const std::string& spillErrorAtOpen() const noexcept;
 
   std::int64_t trainee(const std::string& name);  // find or create
   std::int64_t beginSession(const SessionStart& start);
@@ -103,6 +109,7 @@ class SessionStore {
   std::vector<SessionInfo> sessions(const std::string& trainee = {}) const;  // by start time
   SessionInfo session(std::int64_t id) const;  // throws LoadError if there is none
   std::vector<core::ServoSample> samples(std::int64_t session) const;  // in tick order
+  std::optional<std::uint64_t> lastTick(std::int64_t session) const;   // none without samples
   std::vector<SessionEvent> events(std::int64_t session) const;
   std::vector<Metric> metrics(std::int64_t session) const;
   std::string breakdown(std::int64_t session) const;  // JSON text, empty if unscored
