@@ -450,6 +450,32 @@ TEST(Recorder, ASpillThatCannotBeWrittenKeepsTheNewestAndCountsTheDropped) {
   EXPECT_EQ(told, dropped);
 }
 
+TEST(Recorder, WhatStopCannotWriteIsSpilledAndMergedAtTheNextOpen) {
+  TempDir dir;
+  const std::string path = dir.file("r.db");
+  const std::int64_t session = beginSession(path);
+  const std::string spill = SampleSpill::pathFor(path, session);
+  {
+    core::SpscRing<core::ServoSample> ring(4096);
+    Recorder recorder(path, session, ring);
+    recorder.restrictForTests(0, true);  // this connection may not write
+    pushTicks(ring, 0, 300);
+    recorder.stop();  // below the cap, but memory dies with the recorder: spilled
+    const RecorderStats stats = recorder.stats();
+    EXPECT_EQ(stats.samplesPending, 300u);
+    EXPECT_EQ(stats.samplesSpilled, 300u);
+    EXPECT_EQ(stats.samplesDropped, 0u);
+    EXPECT_EQ(ticksOf(path, session).rows, 0);
+  }
+  ASSERT_TRUE(std::filesystem::exists(spill));
+  SessionStore store(path);
+  EXPECT_EQ(store.spilledSamplesMergedAtOpen(), 300u);
+  EXPECT_FALSE(std::filesystem::exists(spill));
+  const TickSpan ticks = ticksOf(path, session);
+  EXPECT_EQ(ticks.rows, 300);
+  EXPECT_EQ(ticks.highest, 299);
+}
+
 TEST(Recorder, ASpillLeftByAKilledProcessIsMergedAtTheNextOpen) {
   TempDir dir;
   const std::string path = dir.file("r.db");
