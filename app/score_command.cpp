@@ -174,7 +174,7 @@ int runScore(const ScoreOptions& o) {
       loop.tick();
       if (loop.samples().size() >= half) recorder.flush();
     }
-    recorder.flush();
+    recorder.stop();  // the last flush; what the database still refuses goes to the spill
   }
   std::signal(SIGINT, SIG_DFL);
   std::signal(SIGTERM, SIG_DFL);
