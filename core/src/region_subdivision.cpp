@@ -82,4 +82,23 @@ SubdivisionReport subdivideRegion(std::vector<Eigen::Vector3d>& positions,
   return report;
 }
 
+RegionMesh regionMeshOf(const TriangleMesh& mesh, std::span<const int> marked) {
+  RegionMesh region;
+  region.points.resize(mesh.vertexCount());
+  for (int v = 0; v < mesh.vertexCount(); ++v) region.points[v] = mesh.vertex(v);
+  region.triangles.resize(mesh.triangleCount());
+  for (int t = 0; t < mesh.triangleCount(); ++t) region.triangles[t] = mesh.triangles().col(t);
+  region.marked.assign(region.triangles.size(), 0);
+  for (const int t : marked) region.marked[t] = 1;
+  return region;
+}
+
+TriangleMesh meshOf(const RegionMesh& region) {
+  Eigen::Matrix3Xd p(3, region.points.size());
+  for (size_t v = 0; v < region.points.size(); ++v) p.col(v) = region.points[v];
+  Eigen::Matrix3Xi t(3, region.triangles.size());
+  for (size_t k = 0; k < region.triangles.size(); ++k) t.col(k) = region.triangles[k];
+  return TriangleMesh(std::move(p), std::move(t));
+}
+
 }  // namespace palpa::core

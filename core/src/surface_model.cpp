@@ -28,72 +28,90 @@ Eigen::Matrix3Xd allVertexNormals(const TriangleMesh& mesh, const Eigen::Matrix3
   return normals;
 }
 
+// Only level 0's region is refined; a graded lattice also carries marked surface beyond it,
+// which keeps its triangles (and stays marked) unless a split crosses into it.
+SubdivisionReport subdivideMarked(const Lattice& lattice, RegionMesh& region) {
+  std::vector<Eigen::Vector3d>& points = region.points;
+  std::vector<Eigen::Vector3i>& tris = region.triangles;
+  std::vector<std::uint8_t>& marked = region.marked;
+  const Eigen::AlignedBox3d box = lattice.grid.box();
+  const Eigen::Vector3d half = 0.5 * box.sizes() + Eigen::Vector3d::Constant(1e-9);
+  std::vector<std::uint8_t> refine(marked.size(), 0);
+  for (size_t t = 0; t < tris.size(); ++t) {
+    refine[t] = marked[t] && triangleBoxOverlap(box.center(), half, points[tris[t][0]],
+                                                points[tris[t][1]], points[tris[t][2]]);
+  }
+  const std::vector<Eigen::Vector3i> before = tris;
+  const SubdivisionReport split =
+      subdivideRegion(points, tris, refine, 0.5 * lattice.grid.cellSize, box);
+  // A split triangle's children stay marked inside the refined box, and beyond it where a
+  // cell still holds them (a graded lattice's coarser levels): a child left unmarked there
+  // kept its new vertex at rest while its neighbours moved, a ring of 288 creases over 60
+  // degrees around a 10 mm pull of the sphere (none now).
+  const bool graded = lattice.levels.size() > 1;
+  auto carried = [&](size_t t) {
+    if (refine[t] || !graded) return refine[t] != 0;
+    const Eigen::Vector3d centroid =
+        (points[tris[t][0]] + points[tris[t][1]] + points[tris[t][2]]) / 3.0;
+    Eigen::Vector3d rst;
+    return lattice.locate(centroid, rst) >= 0;
+  };
+  for (size_t t = 0; t < before.size(); ++t) {
+    if (tris[t] != before[t]) marked[t] = carried(t);
+  }
+  for (size_t t = before.size(); t < tris.size(); ++t) marked.push_back(carried(t));
+  return split;
+}
+
 }  // namespace
 
-SurfaceModel::SurfaceModel(TriangleMesh mesh)
-    : m_mesh(std::move(mesh)),
-      m_positions(m_mesh.positions()),
-      m_normals(allVertexNormals(m_mesh, m_positions)) {}
+SurfaceModel::SurfaceModel(TriangleMesh organ)
+    : m_organ(std::move(organ)), m_organNormals(allVertexNormals(m_organ, m_organ.positions())) {
+  rest();
+}
+
+void SurfaceModel::rest() {
+  m_moved.clear();
+  m_mesh = m_organ;
+  m_positions = m_organ.positions();
+  m_normals = m_organNormals;
+}
 
 SurfaceAttach SurfaceModel::attach(const Lattice& lattice, std::span<const int> markedTriangles,
                                    Interpolant interpolant, bool subdivide) {
   SurfaceAttach report;
   m_interpolant = interpolant;
-  // Work on the current shape: after a plastic release it is the rest of the next grasp.
-  std::vector<Eigen::Vector3d> points(m_mesh.vertexCount());
-  for (int v = 0; v < m_mesh.vertexCount(); ++v) points[v] = m_positions.col(v);
-  std::vector<Eigen::Vector3i> tris(m_mesh.triangleCount());
-  for (int t = 0; t < m_mesh.triangleCount(); ++t) tris[t] = m_mesh.triangles().col(t);
-  std::vector<std::uint8_t> marked(tris.size(), 0);
-  for (const int t : markedTriangles) marked[t] = 1;
+  RegionMesh region = regionMeshOf(m_organ, markedTriangles);
   if (subdivide) {
-    // Only level 0's region is refined; a graded lattice also carries marked surface beyond
-    // it, which keeps its triangles (and stays marked) unless a split crosses into it.
-    const Eigen::AlignedBox3d box = lattice.grid.box();
-    const Eigen::Vector3d half = 0.5 * box.sizes() + Eigen::Vector3d::Constant(1e-9);
-    std::vector<std::uint8_t> refine(marked.size(), 0);
-    for (size_t t = 0; t < tris.size(); ++t) {
-      refine[t] = marked[t] && triangleBoxOverlap(box.center(), half, points[tris[t][0]],
-                                                  points[tris[t][1]], points[tris[t][2]]);
-    }
-    const std::vector<Eigen::Vector3i> before = tris;
-    const SubdivisionReport split =
-        subdivideRegion(points, tris, refine, 0.5 * lattice.grid.cellSize, box);
-    // A split triangle's children stay marked inside the refined box, and beyond it where a
-    // cell still holds them (a graded lattice's coarser levels): a child left unmarked there
-    // kept its new vertex at rest while its neighbours moved, a ring of 288 creases over 60
-    // degrees around a 10 mm pull of the sphere (none now).
-    const bool graded = lattice.levels.size() > 1;
-    auto carried = [&](size_t t) {
-      if (refine[t] || !graded) return refine[t] != 0;
-      const Eigen::Vector3d centroid =
-          (points[tris[t][0]] + points[tris[t][1]] + points[tris[t][2]]) / 3.0;
-      Eigen::Vector3d rst;
-      return lattice.locate(centroid, rst) >= 0;
-    };
-    for (size_t t = 0; t < before.size(); ++t) {
-      if (tris[t] != before[t]) marked[t] = carried(t);
-    }
-    for (size_t t = before.size(); t < tris.size(); ++t) marked.push_back(carried(t));
+    const SubdivisionReport split = subdivideMarked(lattice, region);
     report.splitEdges = split.splitEdges;
     report.subdividedTriangles = split.addedTriangles;
   }
-  // A new mesh when the topology changed, or when the shape is not the rest shape any more.
-  if (report.splitEdges > 0 || m_positions != m_mesh.positions()) {
-    Eigen::Matrix3Xd p(3, points.size());
-    for (size_t v = 0; v < points.size(); ++v) p.col(v) = points[v];
-    Eigen::Matrix3Xi t(3, tris.size());
-    for (size_t k = 0; k < tris.size(); ++k) t.col(k) = tris[k];
-    m_mesh = TriangleMesh(std::move(p), std::move(t));
-    m_positions = m_mesh.positions();
-    m_normals = allVertexNormals(m_mesh, m_positions);
+  if (report.splitEdges > 0) {
+    takeMesh(meshOf(region));
+  } else {
+    rest();
   }
+  embed(lattice, region.marked);
+  collectNormalNeighbourhoods();
+  copyLattice(lattice);
+  report.movedVertices = static_cast<int>(m_moved.size());
+  return report;
+}
 
-  // Embedding, eq. (3): each vertex in the finest lattice cell that holds it.
+void SurfaceModel::takeMesh(TriangleMesh mesh) {
+  m_mesh = std::move(mesh);
+  m_positions = m_mesh.positions();
+  m_normals = allVertexNormals(m_mesh, m_positions);
+}
+
+// Embedding, eq. (3): each vertex of a marked triangle in the finest lattice cell that holds
+// it, sorted by cell so that a cell's patch is set up once for all its vertices.
+void SurfaceModel::embed(const Lattice& lattice, const std::vector<std::uint8_t>& marked) {
   std::vector<std::uint8_t> inRegion(m_mesh.vertexCount(), 0);
-  for (size_t t = 0; t < tris.size(); ++t) {
+  for (int t = 0; t < m_mesh.triangleCount(); ++t) {
     if (!marked[t]) continue;
-    for (int c = 0; c < 3; ++c) inRegion[tris[t][c]] = 1;
+    for (int c = 0; c < 3; ++c) inRegion[m_mesh.triangles()(c, t)] = 1;
   }
   std::vector<std::pair<int, int>> byCell;  // (cell, vertex)
   std::vector<Eigen::Vector3d> params;
@@ -122,7 +140,11 @@ SurfaceAttach SurfaceModel::attach(const Lattice& lattice, std::span<const int> 
     if (k == 0 || m_cell[k] != m_cell[k - 1]) m_runStart.push_back(static_cast<int>(k));
   }
   m_runStart.push_back(static_cast<int>(moved));
-  // Normals change on the moved vertices and on their neighbours.
+}
+
+// Normals change on the moved vertices and on their one-ring, through the triangles around
+// those.
+void SurfaceModel::collectNormalNeighbourhoods() {
   std::vector<std::uint8_t> touched(m_mesh.vertexCount(), 0);
   for (const int v : m_moved) {
     for (const int t : m_mesh.trianglesOfVertex(v)) {
@@ -141,6 +163,10 @@ SurfaceAttach SurfaceModel::attach(const Lattice& lattice, std::span<const int> 
     if (aroundTriangle[t]) m_normalTriangles.push_back(t);
   }
   m_faceNormals.setZero(3, m_mesh.triangleCount());
+}
+
+// What update needs of the lattice: its cells, their levels, where levels meet, the tangents.
+void SurfaceModel::copyLattice(const Lattice& lattice) {
   m_cellNodes = lattice.cellNodes;
   m_cellLevel = lattice.cellLevel;
   m_chordNode.assign(lattice.nodeCount(), 0);
@@ -151,8 +177,6 @@ SurfaceAttach SurfaceModel::attach(const Lattice& lattice, std::span<const int> 
   for (const HangingNode& h : lattice.hanging) m_chordNode[h.node] = 1;
   m_tangents = NodeTangents(lattice);
   m_nodes = lattice.restPositions;
-  report.movedVertices = static_cast<int>(m_moved.size());
-  return report;
 }
 
 void SurfaceModel::gather(int cell, CellCorners& out) const noexcept {
@@ -256,8 +280,9 @@ void SurfaceModel::vertexNormals(int begin, int end) noexcept {
 }
 
 void SurfaceModel::adoptCurrentShape() {
-  m_mesh = TriangleMesh(m_positions, m_mesh.triangles());
-  m_moved.clear();
+  m_organ = TriangleMesh(m_positions, m_mesh.triangles());
+  m_organNormals = allVertexNormals(m_organ, m_organ.positions());
+  rest();
 }
 
 }  // namespace palpa::core

@@ -39,14 +39,18 @@ struct PullScene {
   }
   Eigen::Vector3d top() const { return Eigen::Vector3d(0, 0, mesh.bounds().max().z()); }
 
-  // Pulls by `distance` mm along +z over `ticks` ms, holds 500 ms, updates the surface.
-  void pull(double distance, int ticks = 1000) {
+  // Pulls by `distance` mm along +z over `ticks` ms, holds 500 ms, takes the snapshot.
+  void drive(double distance, int ticks = 1000) {
     for (int tick = 1; tick <= ticks + 500; ++tick) {
       Pose p = tip;
       p.position.z() += distance * std::min(tick, ticks) / ticks;
       grasp.step(p);
     }
     grasp.snapshot(snapshot);
+  }
+  // The same, then updates the surface.
+  void pull(double distance, int ticks = 1000) {
+    drive(distance, ticks);
     surface.update(snapshot);
   }
 
@@ -209,6 +213,50 @@ TEST(SurfaceModel, LargeTrianglesAreSubdividedSoThatNoTentAppears) {
   EXPECT_LT(smooth, 0.25 * tent) << "tent " << tent << " mm, subdivided " << smooth << " mm";
 }
 
+TEST(SurfaceModel, ASecondGraspOnTheSubdividedCubeIsTheSurfaceOfThatGraspAlone) {
+  // The cube with 2 x 2 quads per face, whose top the first grasp subdivides (its 50 mm
+  // triangles against 10 mm cells). The second grasp, overlapping it, marks triangles by
+  // their ids in the cube as its BVH knows it, not in the subdivided mesh.
+  const TriangleMesh cube = makeCube(100.0, 2);
+  const MeshBvh bvh(cube);
+  const GraspSettings settings = PullScene::settingsFor(10.0, 4, 0.0);
+  const double top = cube.bounds().max().z();
+  // Grasps at `at` (1 mm above the top), pulls 8 mm up over 300 ms, holds 200 ms.
+  auto pull = [&](SurfaceModel& surface, const Eigen::Vector3d& at) {
+    Grasp grasp(bvh, settings);
+    Pose tip;
+    tip.position = at;
+    const GraspStart start = grasp.begin(tip);
+    EXPECT_EQ(start.status, GraspStatus::Started);
+    const SurfaceAttach attached =
+        surface.attach(grasp.lattice(), start.build.marked, Interpolant::Coons);
+    for (int tick = 1; tick <= 500; ++tick) {
+      Pose p = tip;
+      p.position.z() += 8.0 * std::min(tick, 300) / 300.0;
+      grasp.step(p);
+    }
+    LatticeSnapshot snapshot;
+    grasp.snapshot(snapshot);
+    surface.update(snapshot);
+    return attached;
+  };
+  const Eigen::Vector3d second(18.0, 12.0, top + 1.0);
+  SurfaceModel twice(cube);
+  ASSERT_GT(pull(twice, Eigen::Vector3d(0.0, 0.0, top + 1.0)).subdividedTriangles, 50);
+  const SurfaceAttach again = pull(twice, second);
+  SurfaceModel once(cube);
+  const SurfaceAttach alone = pull(once, second);
+  EXPECT_EQ(again.movedVertices, alone.movedVertices);
+  EXPECT_EQ(again.subdividedTriangles, alone.subdividedTriangles);
+  ASSERT_EQ(twice.mesh().vertexCount(), once.mesh().vertexCount());
+  ASSERT_EQ(twice.mesh().triangleCount(), once.mesh().triangleCount());
+  EXPECT_TRUE(twice.mesh().triangles() == once.mesh().triangles());
+  EXPECT_EQ((twice.positions() - once.positions()).cwiseAbs().maxCoeff(), 0.0);
+  EXPECT_EQ((twice.normals() - once.normals()).cwiseAbs().maxCoeff(), 0.0);
+  // And the second pull did move the surface, by most of the 8 mm.
+  EXPECT_GT((once.positions() - once.mesh().positions()).cwiseAbs().maxCoeff(), 5.0);
+}
+
 TEST(SurfaceModel, RigidMotionOfAllNodesMovesTheSurfaceRigidly) {
   // With no node held fixed, turning and shifting every node (and the finger with them)
   // turns and shifts the surface, to rounding.
@@ -282,11 +330,14 @@ TEST(SurfaceModel, ParallelUpdateMatchesTheSerialOne) {
   // Enough vertices (over 20000) that the update does go to the pool.
   PullScene a(10.0, 6, 160), b(10.0, 6, 160);
   ASSERT_GT(a.surface.movedVertices().size(), 20000u);
-  a.pull(12.0);
-  b.pull(12.0);
+  // Only b's pool update moves b's surface from rest: a range the pool skipped would keep
+  // its rest positions and normals there.
+  a.drive(12.0);
+  b.drive(12.0);
   ParallelFor pool(2);
   b.surface.update(b.snapshot, &pool);
   a.surface.update(a.snapshot);
+  EXPECT_GT((a.surface.positions() - a.surface.mesh().positions()).cwiseAbs().maxCoeff(), 10.0);
   EXPECT_EQ((a.surface.positions() - b.surface.positions()).cwiseAbs().maxCoeff(), 0.0);
   EXPECT_EQ((a.surface.normals() - b.surface.normals()).cwiseAbs().maxCoeff(), 0.0);
 }

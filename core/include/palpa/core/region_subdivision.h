@@ -3,9 +3,22 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 #include <cstdint>
+#include <span>
 #include <vector>
 
+#include "palpa/core/triangle_mesh.h"
+
 namespace palpa::core {
+
+// A mesh as the lists that subdivideRegion edits, with a mark per triangle.
+struct RegionMesh {
+  std::vector<Eigen::Vector3d> points;  // [mm]
+  std::vector<Eigen::Vector3i> triangles;
+  std::vector<std::uint8_t> marked;  // per triangle: 1 in the region
+};
+// `mesh` as lists, with the triangles `marked` (ids into it) marked.
+RegionMesh regionMeshOf(const TriangleMesh& mesh, std::span<const int> marked = {});
+TriangleMesh meshOf(const RegionMesh& region);
 
 struct SubdivisionReport {
   int splitEdges = 0;

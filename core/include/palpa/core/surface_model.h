@@ -23,24 +23,32 @@ struct SurfaceAttach {
 // region follow the lattice through a per-cell patch. Vertices outside the region, or in no
 // lattice cell, do not move. Neighbouring cells share their corners' positions and tangents,
 // so a vertex on a shared face lands in the same place from either cell.
+//
+// It keeps the organ as the grasps' BVH knows it (the rest copy): every attach starts from
+// it, because a grasp's marked triangles are ids into that mesh, not into the subdivided
+// mesh an earlier grasp left here.
 class SurfaceModel {
  public:
-  explicit SurfaceModel(TriangleMesh mesh);
+  explicit SurfaceModel(TriangleMesh organ);
 
-  const TriangleMesh& mesh() const noexcept { return m_mesh; }  // topology, rest shape
+  const TriangleMesh& organ() const noexcept { return m_organ; }  // the rest copy
+  const TriangleMesh& mesh() const noexcept { return m_mesh; }    // topology, rest shape
   const Eigen::Matrix3Xd& positions() const noexcept { return m_positions; }  // 3 x #vertices [mm]
   const Eigen::Matrix3Xd& normals() const noexcept { return m_normals; }      // unit, outward
 
-  // At grasp start (set-up, allocates): subdivides the marked triangles until no edge is
-  // longer than half a cell (when `subdivide`), then gives each vertex of a marked triangle
-  // its cell and parameters (r, s, t) = (P - P_000) / L, eq. (3).
+  // At grasp start (set-up, allocates), from the organ at rest: subdivides the marked
+  // triangles (ids into organ()) until no edge is longer than half a cell (when
+  // `subdivide`), then gives each vertex of a marked triangle its cell and parameters
+  // (r, s, t) = (P - P_000) / L, eq. (3).
   SurfaceAttach attach(const Lattice& lattice, std::span<const int> markedTriangles,
                        Interpolant interpolant, bool subdivide = true);
   void detach() noexcept { m_moved.clear(); }
+  // Back to the organ at rest, attached to nothing.
+  void rest();
   // Moves the embedded vertices to follow a lattice snapshot, and recomputes the normals
   // around them; on the pool's threads when given.
   void update(const LatticeSnapshot& snapshot, ParallelFor* pool = nullptr);
-  // Plastic release: the current shape becomes the rest shape.
+  // Plastic release: the current shape (and topology) becomes the organ at rest.
   void adoptCurrentShape();
 
   std::span<const int> movedVertices() const noexcept { return m_moved; }
@@ -54,12 +62,20 @@ class SurfaceModel {
   Eigen::Vector3d evaluate(int cell, const Eigen::Vector3d& rst) const noexcept;
 
  private:
+  // The steps of attach, in order.
+  void takeMesh(TriangleMesh mesh);
+  void embed(const Lattice& lattice, const std::vector<std::uint8_t>& marked);
+  void collectNormalNeighbourhoods();
+  void copyLattice(const Lattice& lattice);
+
   void gather(int cell, CellCorners& out) const noexcept;
   void interpolateRuns(int begin, int end) noexcept;
   void faceNormals(int begin, int end) noexcept;
   void vertexNormals(int begin, int end) noexcept;
 
-  TriangleMesh m_mesh;
+  TriangleMesh m_organ;             // at rest, as the grasps' BVH knows it
+  Eigen::Matrix3Xd m_organNormals;  // 3 x #organ vertices, unit
+  TriangleMesh m_mesh;              // the organ, subdivided for the attached grasp
   Eigen::Matrix3Xd m_positions, m_normals;
   Interpolant m_interpolant = Interpolant::Coons;
   std::vector<std::array<int, 8>> m_cellNodes;  // copied from the lattice at attach
