@@ -109,10 +109,9 @@ int runServoCheck(const ServoCheckOptions& o) {
   std::atomic<bool> running{true};
   Recording rec;
   std::thread recorder([&] { recordLoop(loop, running, rec); });
-  std::uint64_t updates = 0;
-  std::thread renderer;
-  if (o.render)
-    renderer = std::thread([&] { bench::busyRenderLoop(loop, mesh, running, updates); });
+  // --render: the trainer's surface follower, on its own thread as a busy renderer.
+  std::unique_ptr<core::SurfaceFollower> renderer;
+  if (o.render) renderer = bench::startBusyRenderer(loop, mesh);
 
   const auto t0 = std::chrono::steady_clock::now();
   loop.start();
@@ -122,7 +121,11 @@ int runServoCheck(const ServoCheckOptions& o) {
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   running.store(false, std::memory_order_release);
   recorder.join();
-  if (renderer.joinable()) renderer.join();
+  std::uint64_t updates = 0;
+  if (renderer != nullptr) {
+    renderer->stop();
+    updates = renderer->updates();
+  }
 
   const haptics::ServoStats stats = loop.stats();
   const double rate = static_cast<double>(stats.ticks) / elapsed;

@@ -16,7 +16,7 @@
 #include "palpa/core/grasp.h"
 #include "palpa/core/load_error.h"
 #include "palpa/core/procedural_shapes.h"
-#include "palpa/core/surface_model.h"
+#include "palpa/core/surface_follower.h"
 #include "palpa/haptics/keyframe_script.h"
 #include "palpa/haptics/trajectory.h"
 #include "palpa/organs/mesh_loader.h"
@@ -131,9 +131,13 @@ int runSimulate(SimulateOptions o, const CLI::App& cmd) {
   core::TriangleMesh mesh = organ.mesh.mesh;
   auto bvh = std::make_unique<core::MeshBvh>(mesh);
   auto grasp = std::make_unique<core::Grasp>(*bvh, o.grasp);
-  core::SurfaceModel surface(mesh);
+  // One surface across the run's grasps: each attaches from the organ at rest (the grasps'
+  // marked triangles are ids into it), keyed on the snapshot's grasp id.
+  core::SurfaceFollower surface(mesh, o.interpolant);
   core::ParallelFor pool(2);
   core::LatticeSnapshot snapshot;
+  std::uint64_t graspId = 0;
+  std::vector<int> marked;  // the held grasp's region triangles
   std::vector<double> interpNs;
   json surfaceStats = {{"vertices", mesh.vertexCount()},
                        {"vertices_moved", 0},
@@ -144,9 +148,11 @@ int runSimulate(SimulateOptions o, const CLI::App& cmd) {
   // Moves the surface to the lattice's current state, keeping the interpolation's time.
   auto updateSurface = [&] {
     grasp->snapshot(snapshot);
-    surface.update(snapshot, &pool);
-    if (!surface.movedVertices().empty()) {
-      interpNs.push_back(surface.lastInterpolationNs() / surface.movedVertices().size());
+    snapshot.graspId = graspId;
+    surface.follow(snapshot, grasp->lattice(), marked, &pool);
+    const core::SurfaceModel& model = surface.surface();
+    if (!model.movedVertices().empty()) {
+      interpNs.push_back(model.lastInterpolationNs() / model.movedVertices().size());
     }
   };
   auto writeSurfaceTo = [&](const std::string& path) {
@@ -203,7 +209,10 @@ int runSimulate(SimulateOptions o, const CLI::App& cmd) {
                    {"support_points", grasp->supportBond().pointCount()},
                    {"build_ms", start.build_ms}};
         snapshot.positions.resize(3, l.nodeCount());
-        const core::SurfaceAttach attached = surface.attach(l, start.build.marked, o.interpolant);
+        marked = start.build.marked;
+        ++graspId;
+        updateSurface();
+        const core::SurfaceAttach& attached = surface.lastAttach();
         surfaceStats["vertices"] = surface.mesh().vertexCount();
         surfaceStats["vertices_moved"] = attached.movedVertices;
         surfaceStats["subdivided_triangles"] = attached.subdividedTriangles;
@@ -255,7 +264,6 @@ int runSimulate(SimulateOptions o, const CLI::App& cmd) {
     if (o.surfaceEvery_ms > 0 && k % o.surfaceEvery_ms == 0 && !o.surfacePath.empty()) {
       writeSurfaceTo(numbered(o.surfacePath, seriesIndex++));
     }
-    if (relaxed) surface.detach();
     if (!holding) continue;
     samples.push_back({{"t", t}, {"force_mN", vec(w.force)}, {"torque_mNmm", vec(w.torque)}});
     if (!o.quiet && k % 100 == 0) {

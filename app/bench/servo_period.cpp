@@ -2,7 +2,6 @@
 // recorder (SQLite, its own thread) run beside it, as in a trainer session.
 #include <unistd.h>
 #include <Eigen/Core>
-#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
@@ -13,7 +12,6 @@
 #include "bench_sections.h"
 #include "palpa/core/mesh_bvh.h"
 #include "palpa/core/procedural_shapes.h"
-#include "palpa/core/surface_model.h"
 #include "palpa/data/recorder.h"
 #include "palpa/data/session_store.h"
 #include "palpa/haptics/keyframe_script.h"
@@ -50,27 +48,18 @@ std::string cycleScript(const core::TriangleMesh& mesh, double seconds, haptics:
   return script.dump();
 }
 
-void busyRenderLoop(haptics::ServoLoop& loop, const core::TriangleMesh& mesh,
-                    const std::atomic<bool>& running, std::uint64_t& updates) {
-  core::SurfaceModel surface(mesh);
-  std::uint64_t attached = 0;
-  while (running.load(std::memory_order_acquire)) {
-    loop.lattice().take();
-    const core::LatticeSnapshot& snapshot = loop.lattice().front();
-    if (snapshot.graspId != attached) {
-      if (attached != 0) surface.detach();
-      attached = 0;
-      const std::shared_ptr<const haptics::GraspModel> model = loop.latestModel();
-      if (snapshot.graspId != 0 && model != nullptr && model->id == snapshot.graspId) {
-        surface.attach(model->lattice, model->marked, core::Interpolant::Coons);
-        attached = snapshot.graspId;
-      }
-    }
-    if (attached != 0 && snapshot.nodes > 0) {
-      surface.update(snapshot, nullptr);
-      ++updates;
-    }
-  }
+core::FollowedGrasp newestGrasp(const haptics::ServoLoop& loop) {
+  const std::shared_ptr<const haptics::GraspModel> model = loop.latestModel();
+  if (model == nullptr) return {};
+  return {model->id, &model->lattice, model->marked, model};
+}
+
+std::unique_ptr<core::SurfaceFollower> startBusyRenderer(haptics::ServoLoop& loop,
+                                                         const core::TriangleMesh& mesh) {
+  auto follower = std::make_unique<core::SurfaceFollower>(mesh);
+  follower->start(
+      loop.lattice(), [&loop] { return newestGrasp(loop); }, true);
+  return follower;
 }
 
 namespace {
@@ -107,16 +96,15 @@ json servoPeriod(const BenchOptions& options) {
     start.device = "scripted: PHANToM Premium 1.5 6-DOF";
     const std::int64_t session = store.beginSession(start);
     data::Recorder recorder(db.string(), session, loop.samples());
-    std::atomic<bool> running{true};
-    std::thread renderer([&] { busyRenderLoop(loop, mesh, running, updates); });
+    const std::unique_ptr<core::SurfaceFollower> renderer = startBusyRenderer(loop, mesh);
     recorder.start();
     const auto t0 = std::chrono::steady_clock::now();
     loop.start();
     std::this_thread::sleep_for(std::chrono::duration<double>(seconds));
     loop.stop();
     elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    running.store(false, std::memory_order_release);
-    renderer.join();
+    renderer->stop();
+    updates = renderer->updates();
     recorder.stop();
     stats = loop.stats();
     recorded = store.samples(session).size();

@@ -1,9 +1,9 @@
 #pragma once
 
-#include <atomic>
-#include <cstdint>
+#include <memory>
 #include <string>
 
+#include "palpa/core/surface_follower.h"
 #include "palpa/core/triangle_mesh.h"
 #include "palpa/haptics/servo_loop.h"
 #include "palpa/haptics/tool_machine.h"
@@ -15,10 +15,13 @@ namespace palpa::app::bench {
 // the top and comes back out. A keyframe script (JSON text).
 std::string cycleScript(const core::TriangleMesh& mesh, double seconds, haptics::ToolMode tool);
 
-// The render side as a busy renderer has it, until `running` turns false: redraws as fast as
-// it can, taking the newest lattice state and moving the surface by Coons interpolation each
-// time. Counts the surface updates.
-void busyRenderLoop(haptics::ServoLoop& loop, const core::TriangleMesh& mesh,
-                    const std::atomic<bool>& running, std::uint64_t& updates);
+// The newest grasp the loop's builder has handed over, for a SurfaceFollower on its own thread.
+core::FollowedGrasp newestGrasp(const haptics::ServoLoop& loop);
+
+// The render side as a busy renderer has it: the one SurfaceFollower on its own thread, moving
+// the surface as fast as it can from the newest lattice state (Coons interpolation) until it
+// is stopped; its updates() count the surface updates.
+std::unique_ptr<core::SurfaceFollower> startBusyRenderer(haptics::ServoLoop& loop,
+                                                         const core::TriangleMesh& mesh);
 
 }  // namespace palpa::app::bench
