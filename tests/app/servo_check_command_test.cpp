@@ -31,14 +31,21 @@ TEST_F(ServoCheckCommand, ReportsRatePeriodsAndEverySample) {
   EXPECT_EQ(doc["period_us"]["count"].get<std::uint64_t>(), ticks - 1);
   EXPECT_LE(doc["period_us"]["p50"].get<double>(), doc["period_us"]["p99"].get<double>());
   EXPECT_LE(doc["period_us"]["p99"].get<double>(), doc["period_us"]["max"].get<double>() + 1.0);
-  EXPECT_GE(doc["missed_ticks"].get<std::uint64_t>(), 0u);
-  EXPECT_GT(doc["rate_hz"].get<double>(), 0.0);
+  // A late tick is either run at once or counted as missed and skipped, so the ticks run and
+  // the ticks missed together account for the run's wall time at 1 kHz.
+  const std::uint64_t missed = doc["missed_ticks"];
+  const double seconds = doc["seconds"];
+  EXPECT_NEAR(static_cast<double>(ticks + missed) / seconds, 1000.0, 50.0)
+      << ticks << " ticks and " << missed << " missed in " << seconds << " s";
+  EXPECT_NEAR(doc["rate_hz"].get<double>(), static_cast<double>(ticks) / seconds, 1e-6);
   // The default cycle grasps the top of the sphere 0.3 s in, built beside the loop.
   EXPECT_EQ(doc["grasps"], 1);
   EXPECT_EQ(doc["lattice_build"], "beside");
   EXPECT_GE(doc["handover_ticks"]["max"].get<int>(), 1);
   EXPECT_GT(doc["peak_force_mN"].get<double>(), 10.0);
   EXPECT_EQ(doc["render"]["busy_thread"], true);
+  // The surface follower moved the surface through the 0.3 s of the grasp.
+  EXPECT_GT(doc["render"]["surface_updates"].get<std::uint64_t>(), 20u);
 }
 
 TEST_F(ServoCheckCommand, BadArgumentsFail) {
