@@ -206,6 +206,48 @@ TEST_F(SimulateCommand, WritesTheDeformedSurfaceAndASeries) {
   EXPECT_NE(run("simulate --trajectory " + traj + " --interp bicubic").exitCode, 0);
 }
 
+TEST_F(SimulateCommand, ASecondElasticGraspGivesTheSurfaceOfThatGraspAlone) {
+  // The cube of 50 mm triangles (2 x 2 quads a face), which a grasp of its top subdivides:
+  // one run grasps the centre, lets go, then grasps 18 mm, 12 mm off it; the other moves
+  // the same way with the button up until that second grasp. Their surfaces after the
+  // second pull (written at its release) must be the same file.
+  auto trajectory = [](int first) {
+    return "t,x,y,z,qw,qx,qy,qz,button\n"
+           "0.0,0,0,51,1,0,0,0," +
+           std::to_string(first) + "\n0.3,0,0,55,1,0,0,0," + std::to_string(first) +
+           "\n0.6,0,0,55,1,0,0,0," + std::to_string(first) +
+           "\n"
+           "0.65,0,0,55,1,0,0,0,0\n"
+           "1.0,18,12,51,1,0,0,0,0\n"
+           "1.05,18,12,51,1,0,0,0,1\n"
+           "1.35,18,12,55,1,0,0,0,1\n"
+           "1.6,18,12,55,1,0,0,0,1\n"
+           "1.65,18,12,55,1,0,0,0,0\n"
+           "1.7,18,12,55,1,0,0,0,0\n";
+  };
+  auto simulate = [&](int first, const std::string& name) {
+    const std::string traj = write(name + ".csv", trajectory(first));
+    const Result r =
+        run("simulate --organ cube --resolution 2 --quiet --trajectory " + traj +
+            " --surface-out " + path(name + ".obj") + " --json " + path(name + ".json"));
+    EXPECT_EQ(r.exitCode, 0) << r.output;
+    std::ifstream in(path(name + ".obj"));
+    std::stringstream text;
+    text << in.rdbuf();
+    return std::pair{text.str(), readJson(path(name + ".json"))};
+  };
+  const auto [twice, twiceJson] = simulate(1, "twice");
+  const auto [once, onceJson] = simulate(0, "once");
+  ASSERT_EQ(twiceJson["grasps"].size(), 2u);
+  ASSERT_EQ(onceJson["grasps"].size(), 1u);
+  EXPECT_GT(onceJson["surface"]["subdivided_triangles"].get<int>(), 50);
+  for (const char* key : {"vertices", "vertices_moved", "subdivided_triangles"}) {
+    EXPECT_EQ(twiceJson["surface"][key], onceJson["surface"][key]) << key;
+  }
+  EXPECT_GT(once.size(), 1000u);
+  EXPECT_TRUE(twice == once) << "the surfaces differ";
+}
+
 TEST_F(SimulateCommand, SameInputGivesIdenticalOutput) {
   const std::string traj = write("pull.csv", kPull);
   ASSERT_EQ(
