@@ -1,8 +1,8 @@
 // Inputs on which fuzzing loadOrganMesh (tests/fuzz, `scripts/run fuzz`) found a crash, a
 // sanitizer report or an out-of-memory, minimised, plus two that turned up by hand while looking
-// into them. Each must give a palpa::LoadError naming the file. Some still fail until the
-// loader is fixed; the ones that only show undefined behaviour pass here and fail under
-// `scripts/run sanitize`.
+// into them. Each must give a palpa::LoadError naming the file, with its own message. Some still
+// fail until the loader is fixed; the ones that only show undefined behaviour pass here and fail
+// under `scripts/run sanitize`.
 //
 // The harness's first byte picked the extension; here the extension is given and the bytes
 // are the file. Each file is loaded in a death-test child, so that one that still crashes
@@ -43,9 +43,11 @@ class ThreadsafeDeathTests {
 };
 
 // Writes `bytes` to <temp>/palpa_fuzz_regressions/<name><ext>, loads it in a child process and
-// expects the child to catch a LoadError that names that file (exit code 0). The child's
-// stderr, shown on failure, says what happened instead.
-void expectLoadError(const std::string& name, const std::string& ext, std::string_view bytes) {
+// expects the child to catch a LoadError that names that file and says `says` (exit code 0):
+// each input's own message, so that the test still goes down the path it was found on and a
+// check that moved elsewhere shows. The child's stderr, shown on failure, says what happened.
+void expectLoadError(const std::string& name, const std::string& ext, std::string_view bytes,
+                     const std::string& says) {
   const fs::path dir = fs::path(::testing::TempDir()) / "palpa_fuzz_regressions";
   fs::create_directories(dir);
   const std::string file = (dir / (name + ext)).string();
@@ -63,7 +65,8 @@ void expectLoadError(const std::string& name, const std::string& ext, std::strin
           std::_Exit(1);
         } catch (const LoadError& e) {
           std::fprintf(stderr, "LoadError: %s\n", e.what());
-          std::_Exit(e.file() == file ? 0 : 2);
+          if (e.file() != file) std::_Exit(2);
+          std::_Exit(std::string(e.what()).find(says) != std::string::npos ? 0 : 4);
         } catch (const std::exception& e) {
           std::fprintf(stderr, "not a LoadError: %s\n", e.what());
           std::_Exit(3);
@@ -86,7 +89,8 @@ TEST(FuzzRegressions, LegacyVtkPolygonNamesAMissingPoint) {
                   "POINTS 3 float\n"
                   "0 0 0 1 0 0 0 1 0\n"
                   "POLYGONS 1 4\n"
-                  "3 0 1 3\n"sv);
+                  "3 0 1 3\n"sv,
+                  "legacy VTK: POLYGONS names point 3 of 3");
 }
 
 // Fuzzer: UBSan pointer overflow at the same place, for a negative point id.
@@ -99,7 +103,8 @@ TEST(FuzzRegressions, LegacyVtkPolygonNamesANegativePoint) {
                   "POINTS 3 float\n"
                   "0 0 0 1 0 0 0 1 0\n"
                   "POLYGONS 1 4\n"
-                  "3 0 1 -1000000000\n"sv);
+                  "3 0 1 -1000000000\n"sv,
+                  "legacy VTK: POLYGONS names point -1000000000 of 3");
 }
 
 // By hand, from the two above: VTK's XML reader passes unchecked ids on too.
@@ -112,7 +117,8 @@ TEST(FuzzRegressions, VtpPolygonNamesAMissingPoint) {
                   "<DataArray type=\"Int32\" Name=\"connectivity\" format=\"ascii\">0 1 100000000"
                   "</DataArray>"
                   "<DataArray type=\"Int32\" Name=\"offsets\" format=\"ascii\">3</DataArray>"
-                  "</Polys></Piece></PolyData></VTKFile>\n"sv);
+                  "</Polys></Piece></PolyData></VTKFile>\n"sv,
+                  "polygon 0 names point 100000000 of 3");
 }
 
 // Fuzzer: heap-buffer-overflow in vtkCellArray::GetCellAtId (VTK's inline code, called from
@@ -131,7 +137,8 @@ TEST(FuzzRegressions, LegacyVtkOffsetsPastTheConnectivity) {
                   "OFFSETS vtktypeint64\n"
                   "0 5\n"
                   "CONNECTIVITY vtktypeint64\n"
-                  "0 1 2\n"sv);
+                  "0 1 2\n"sv,
+                  "legacy VTK: POLYGONS offsets do not rise from 0 to the connectivity's size");
 }
 
 // Fuzzer, minimised by libFuzzer: SEGV (null stream) in vtkDataReader::ReadString. VTK 9.1's
@@ -143,7 +150,8 @@ TEST(FuzzRegressions, LegacyVtkCellListEndsEarly) {
                   "\n"
                   "ASCII\n"
                   "DATASET POLYDATA\n"
-                  "POLYGONS 4 3\n"sv);
+                  "POLYGONS 4 3\n"sv,
+                  "legacy VTK: POLYGONS before POINTS");
 }
 
 // Fuzzer, minimised by libFuzzer: SEGV (null pointer) in vtkPolyDataReader::ReadMeshSimple,
@@ -155,7 +163,8 @@ TEST(FuzzRegressions, LegacyVtkUnreadableFieldData) {
                   "BINARY\n"
                   "DATASET POLYDATA\n"
                   "POINTS 26 a\000\000\001\n"
-                  "field\n"sv);
+                  "field\n"sv,
+                  "legacy VTK: unknown data type 'a");
 }
 
 // Fuzzer: out-of-memory, a 17.5 GB malloc in vtkSTLReader::ReadBinarySTL from a 2.5 KB file.
@@ -175,7 +184,8 @@ TEST(FuzzRegressions, BinaryStlWithASolidHeaderAndTheWrongSize) {
       "\000\000\200?\000\000\000\000\000\000\000\000"
       "\000\000\000\000\000\000\200?\000\000\000\000"
       "\000\000"sv;
-  expectLoadError("solid_header", ".stl", bytes);
+  expectLoadError("solid_header", ".stl", bytes,
+                  "its header declares 1000 triangles (50084 bytes) but the file has 134 bytes");
 }
 
 // By hand: coordinates that span more than the largest double make weld() cast a NaN to
@@ -185,7 +195,8 @@ TEST(FuzzRegressions, ObjWhoseExtentOverflows) {
                   "v 1e308 0 0\n"
                   "v -1e308 0 0\n"
                   "v 0 1e308 0\n"
-                  "f 1 2 3\n"sv);
+                  "f 1 2 3\n"sv,
+                  "the coordinates span more than a double holds");
 }
 
 // By hand: coordinates whose squared diagonal underflows to 0 make weld() use cells of 1e-12 of
@@ -196,7 +207,8 @@ TEST(FuzzRegressions, ObjWhoseDiagonalUnderflows) {
                   "v 1e-300 0 0\n"
                   "v 0 1e-300 0\n"
                   "v 0 0 0\n"
-                  "f 1 2 3\n"sv);
+                  "f 1 2 3\n"sv,
+                  "the mesh has no size: all points lie within 1e-9 units");
 }
 
 }  // namespace
