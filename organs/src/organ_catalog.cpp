@@ -7,8 +7,10 @@
 #include <fstream>
 #include <limits>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <set>
 #include <sstream>
+#include <utility>
 
 #include "palpa/core/load_error.h"
 #include "palpa/core/procedural_shapes.h"
@@ -306,6 +308,40 @@ void applyMaterial(const OrganEntry& entry, core::GraspSettings& settings, core:
   if (entry.supportBelow_mm) settings.support = {true, *entry.supportBelow_mm};
 }
 
+namespace {
+
+// A file moved aside to `path`.replaced while a new one takes its place, and moved back unless
+// discard() is called: an import that fails half-way leaves the old organ as it was.
+class SetAside {
+ public:
+  explicit SetAside(fs::path path)
+      : m_path(std::move(path)), m_aside(m_path.string() + ".replaced") {
+    std::error_code ec;
+    if (!fs::is_regular_file(m_path, ec)) return;
+    fs::rename(m_path, m_aside, ec);
+    if (ec) throw LoadError(m_path.string(), 0, "cannot set the old mesh aside: " + ec.message());
+    m_held = true;
+  }
+  ~SetAside() {
+    std::error_code ec;
+    if (m_held) fs::rename(m_aside, m_path, ec);
+  }
+  SetAside(const SetAside&) = delete;
+  SetAside& operator=(const SetAside&) = delete;
+
+  void discard() noexcept {
+    std::error_code ec;
+    if (m_held) fs::remove(m_aside, ec);
+    m_held = false;
+  }
+
+ private:
+  fs::path m_path, m_aside;
+  bool m_held = false;
+};
+
+}  // namespace
+
 ImportResult importOrgan(const ImportRequest& request, const OrganCatalog& catalog,
                          const std::string& userDir) {
   if (!validName(request.name)) {
@@ -349,30 +385,43 @@ ImportResult importOrgan(const ImportRequest& request, const OrganCatalog& catal
   entry.units = request.scaling.units ? unitSymbol(*request.scaling.units) : "mm";
   entry.mmPerUnit = request.scaling.units ? 0.0 : result.mesh.mmPerUnit;
   if (entry.mmPerUnit == 1.0) entry.mmPerUnit = 0.0;
+  bool loadsAlone = true;
   try {
     // The copy must load on its own: a glTF with external buffers, say, would not.
     MeshScaling scaling;
     scaling.scale = result.mesh.mmPerUnit;
     loadOrganMesh(temporary.string(), scaling);
-    fs::rename(temporary, copy, ec);
-    if (ec) fs::remove(temporary, ec);
   } catch (const LoadError&) {
+    loadsAlone = false;
     fs::remove(temporary, ec);
     copy = meshDir / (request.name + ".obj");
-    writeSurface(copy.string(), result.mesh.mesh, result.mesh.mesh.positions(), Eigen::Matrix3Xd());
     entry.units = "mm";
     entry.mmPerUnit = 0.0;
     result.rewritten = true;
   }
-  if (ec) throw LoadError(copy.string(), 0, "cannot place the mesh copy: " + ec.message());
-  entry.mesh = (fs::path("..") / "meshes" / copy.filename()).string();
-  entry.file = (organDir / (request.name + ".json")).string();
+  // A replaced organ's mesh is set aside, not overwritten, until the new entry is in place.
+  std::optional<SetAside> previous;
+  bool placed = false;  // the copy is ours to remove, even a partly written one
   try {
+    if (request.replace) previous.emplace(copy);
+    if (loadsAlone) {
+      fs::rename(temporary, copy, ec);
+      if (ec) throw LoadError(copy.string(), 0, "cannot place the mesh copy: " + ec.message());
+    } else {
+      placed = true;
+      writeSurface(copy.string(), result.mesh.mesh, result.mesh.mesh.positions(),
+                   Eigen::Matrix3Xd());
+    }
+    placed = true;
+    entry.mesh = (fs::path("..") / "meshes" / copy.filename()).string();
+    entry.file = (organDir / (request.name + ".json")).string();
     writeOrganEntry(entry, entry.file);
   } catch (const std::exception&) {
-    if (!request.replace) fs::remove(copy, ec);
-    throw;
+    fs::remove(temporary, ec);
+    if (placed) fs::remove(copy, ec);
+    throw;  // and `previous` puts the old mesh back
   }
+  if (previous) previous->discard();
   return result;
 }
 

@@ -3,9 +3,13 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
+#include <string>
+#include <vector>
 
 #include "palpa/core/grasp.h"
 #include "palpa/core/load_error.h"
@@ -301,6 +305,106 @@ TEST_F(OrganCatalogFiles, ImportOfABrokenMeshLeavesNothingBehind) {
   EXPECT_THROW(importOrgan(request, OrganCatalog::load(kBuiltIn, ""), user), LoadError);
   EXPECT_FALSE(fs::exists(user + "/organs/broken.json"));
   EXPECT_FALSE(fs::exists(user + "/meshes/broken.obj"));
+}
+
+// The import's rollback paths, each with a real file in the way of one step (the tests run as
+// root, so a read-only folder would not stop a write): whatever fails, the error names the file
+// that failed and the catalog is left as it was.
+class OrganImportRollback : public OrganCatalogFiles {
+ protected:
+  // A cube `cm` centimetres wide, written in cm as an STL, to import as `box`.
+  ImportRequest boxRequest(double cm) {
+    const core::TriangleMesh cube = core::makeCube(cm, 2);
+    const std::string source = (m_dir / ("box_" + std::to_string(cm) + ".stl")).string();
+    writeSurface(source, cube, cube.positions(), Eigen::Matrix3Xd());
+    ImportRequest request;
+    request.source = source;
+    request.name = "box";
+    request.scaling.units = LengthUnit::Centimetre;
+    request.material = *catalog().find("kidney");
+    return request;
+  }
+  OrganCatalog catalog() const { return OrganCatalog::load(kBuiltIn, organs()); }
+  std::string user() const { return (m_dir / "user").string(); }
+  std::string organs() const { return user() + "/organs"; }
+  std::string meshes() const { return user() + "/meshes"; }
+  // A folder with a file in it where the import wants a file: no rename or open gets past it.
+  void block(const std::string& path) const {
+    fs::create_directories(path);
+    std::ofstream(path + "/keep") << "x";
+  }
+  // Expects importOrgan to fail with a LoadError naming `file` and saying `why`.
+  void expectImportFails(const ImportRequest& request, const OrganCatalog& before,
+                         const std::string& file, const std::string& why) {
+    try {
+      importOrgan(request, before, user());
+      ADD_FAILURE() << "imported despite " << file;
+    } catch (const LoadError& e) {
+      EXPECT_EQ(e.file(), file) << e.what();
+      EXPECT_NE(std::string(e.what()).find(why), std::string::npos) << e.what();
+    }
+  }
+  // The files in a folder, but for `except`.
+  std::vector<std::string> filesIn(const std::string& dir, const std::string& except) const {
+    std::vector<std::string> names;
+    for (const fs::directory_entry& item : fs::directory_iterator(dir)) {
+      const std::string name = item.path().filename().string();
+      if (name != except) names.push_back(name);
+    }
+    std::sort(names.begin(), names.end());
+    return names;
+  }
+  static std::string bytes(const std::string& file) {
+    std::ifstream in(file, std::ios::binary);
+    return std::string(std::istreambuf_iterator<char>(in), {});
+  }
+};
+
+TEST_F(OrganImportRollback, AnEntryThatCannotBeWrittenLeavesNoMeshBehind) {
+  block(organs() + "/box.json.writing");
+  expectImportFails(boxRequest(9.0), catalog(), organs() + "/box.json", "cannot open for writing");
+  EXPECT_EQ(filesIn(meshes(), ""), std::vector<std::string>{});
+  EXPECT_EQ(filesIn(organs(), "box.json.writing"), std::vector<std::string>{});
+}
+
+TEST_F(OrganImportRollback, AnEntryThatCannotBePutInPlaceLeavesNoMeshBehind) {
+  const ImportRequest request = boxRequest(9.0);
+  const OrganCatalog before = catalog();
+  block(organs() + "/box.json");  // which the catalog would read as an entry
+  expectImportFails(request, before, organs() + "/box.json", "cannot put the entry in place");
+  EXPECT_EQ(filesIn(meshes(), ""), std::vector<std::string>{});
+  EXPECT_EQ(filesIn(organs(), "box.json"), std::vector<std::string>{});  // no .writing left
+}
+
+TEST_F(OrganImportRollback, AMeshCopyThatCannotBePutInPlaceFailsAndWritesNoEntry) {
+  block(meshes() + "/box.stl");
+  expectImportFails(boxRequest(9.0), catalog(), meshes() + "/box.stl",
+                    "cannot place the mesh copy");
+  EXPECT_EQ(filesIn(meshes(), "box.stl"), std::vector<std::string>{});  // no .importing left
+  EXPECT_EQ(filesIn(organs(), ""), std::vector<std::string>{});
+  EXPECT_EQ(catalog().find("box"), nullptr);
+}
+
+TEST_F(OrganImportRollback, AFailedReplaceKeepsTheOldOrganAndItsMesh) {
+  importOrgan(boxRequest(9.0), catalog(), user());
+  const std::string oldMesh = bytes(meshes() + "/box.stl");
+  const std::string oldEntry = bytes(organs() + "/box.json");
+  ImportRequest replacement = boxRequest(5.0);
+  replacement.replace = true;
+  block(organs() + "/box.json.writing");
+  expectImportFails(replacement, catalog(), organs() + "/box.json", "cannot open for writing");
+  EXPECT_EQ(bytes(meshes() + "/box.stl"), oldMesh);
+  EXPECT_EQ(bytes(organs() + "/box.json"), oldEntry);
+  EXPECT_EQ(filesIn(meshes(), ""), std::vector<std::string>{"box.stl"});
+  const OrganCatalog after = catalog();
+  const OrganEntry* box = after.find("box");
+  ASSERT_NE(box, nullptr);
+  EXPECT_NEAR(loadEntryMesh(*box).mesh.bounds().sizes().x(), 90.0, 1e-4);
+  // Once the way is clear the replacement goes through, and leaves nothing aside.
+  fs::remove_all(organs() + "/box.json.writing");
+  importOrgan(replacement, catalog(), user());
+  EXPECT_NEAR(loadEntryMesh(*catalog().find("box")).mesh.bounds().sizes().x(), 50.0, 1e-4);
+  EXPECT_EQ(filesIn(meshes(), ""), std::vector<std::string>{"box.stl"});
 }
 
 }  // namespace
