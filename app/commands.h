@@ -13,7 +13,7 @@ Action addSimulateCommand(CLI::App& app);
 Action addOrgansCommand(CLI::App& app);
 Action addServoCheckCommand(CLI::App& app);
 Action addScoreCommand(CLI::App& app);
-// sessions, trainees and report: one action for the three.
+// sessions, trainees, report and samples: one action for the four.
 Action addSessionsCommands(CLI::App& app);
 Action addTrainCommand(CLI::App& app);
 Action addReviewCommand(CLI::App& app);

@@ -25,7 +25,7 @@ int main(int argc, char** argv) {
   const palpa::app::Action bench = palpa::app::addBenchCommand(app);
   commands.emplace_back(app.get_subcommand("bench"), bench);
   const palpa::app::Action lists = palpa::app::addSessionsCommands(app);
-  for (const char* name : {"sessions", "trainees", "report"}) {
+  for (const char* name : {"sessions", "trainees", "report", "samples"}) {
     commands.emplace_back(app.get_subcommand(name), lists);
   }
   try {

@@ -4,12 +4,14 @@
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include "commands.h"
 #include "json_file.h"
 #include "palpa/core/load_error.h"
 #include "palpa/data/metrics.h"
+#include "palpa/data/sample_fields.h"
 #include "palpa/data/session_store.h"
 
 namespace palpa::app {
@@ -22,6 +24,7 @@ struct ListOptions {
   std::string trainee;
   std::string jsonPath;
   std::string csvPath;
+  std::int64_t session = 0;  // samples: whose
 };
 
 std::string dbOf(const ListOptions& o) {
@@ -162,6 +165,55 @@ int runReport(const ListOptions& o) {
   return 0;
 }
 
+// One session's samples, every column of data/sample_fields.h in its order: CSV with the
+// columns as its header (a NaN, stored as NULL, is an empty field; %.17g reads back exactly),
+// and JSON as {"session", "units": {column: unit}, "samples": [{column: value}]}.
+void writeSamplesCsv(std::FILE* out, const std::vector<core::ServoSample>& samples) {
+  for (int k = 0; k < data::kSampleFieldCount; ++k) {
+    std::fprintf(out, "%s%s", k == 0 ? "" : ",", data::kSampleFields[k].column);
+  }
+  std::fputc('\n', out);
+  for (const core::ServoSample& s : samples) {
+    data::visitSample(s, [&](int k, auto value) {
+      if (k > 0) std::fputc(',', out);
+      if constexpr (std::is_same_v<decltype(value), double>) {
+        if (!std::isnan(value)) std::fprintf(out, "%.17g", value);
+      } else {
+        std::fprintf(out, "%lld", static_cast<long long>(value));
+      }
+    });
+    std::fputc('\n', out);
+  }
+}
+
+json samplesJson(std::int64_t session, const std::vector<core::ServoSample>& samples) {
+  json units = json::object();
+  for (const data::SampleField& field : data::kSampleFields) units[field.column] = field.unit;
+  json rows = json::array();
+  for (const core::ServoSample& s : samples) {
+    json row = json::object();
+    data::visitSample(s, [&](int k, auto value) { row[data::kSampleFields[k].column] = value; });
+    rows.push_back(std::move(row));
+  }
+  return {{"session", session}, {"units", units}, {"samples", rows}};
+}
+
+int runSamples(const ListOptions& o) {
+  const data::SessionStore store(dbOf(o));
+  store.session(o.session);  // a missing session fails naming the file
+  const std::vector<core::ServoSample> samples = store.samples(o.session);
+  if (!o.jsonPath.empty()) writeJsonFile(o.jsonPath, samplesJson(o.session, samples));
+  if (!o.csvPath.empty() || o.jsonPath.empty()) {
+    std::FILE* out = o.csvPath.empty() ? stdout : std::fopen(o.csvPath.c_str(), "w");
+    if (out == nullptr) throw LoadError(o.csvPath, 0, "cannot open for writing");
+    writeSamplesCsv(out, samples);
+    if (out != stdout && std::fclose(out) != 0) {
+      throw LoadError(o.csvPath, 0, "write failed (disk full?)");
+    }
+  }
+  return 0;
+}
+
 }  // namespace
 
 Action addSessionsCommands(CLI::App& app) {
@@ -183,8 +235,16 @@ Action addSessionsCommands(CLI::App& app) {
   r->add_option("--json", report->jsonPath, "export as JSON");
   r->add_option("--csv", report->csvPath, "export as CSV");
 
+  auto samples = std::make_shared<ListOptions>();
+  CLI::App* d = app.add_subcommand("samples", "Dump a session's recorded ticks as CSV or JSON");
+  d->add_option("session", samples->session, "the session's id")->required();
+  d->add_option("--db", samples->db, "the session database");
+  d->add_option("--csv", samples->csvPath, "write them as CSV (default: CSV on stdout)");
+  d->add_option("--json", samples->jsonPath, "write them as JSON");
+
   return [=, &app] {
     if (app.got_subcommand(s)) return runSessions(*sessions);
+    if (app.got_subcommand(d)) return runSamples(*samples);
     if (app.got_subcommand(t)) return runTrainees(*trainees);
     return runReport(*report);
   };

@@ -10,14 +10,6 @@
 namespace palpa::data {
 namespace {
 
-// Tool events are one-tick bits: each set bit is one occurrence.
-constexpr std::pair<std::uint32_t, const char*> kToolEventKinds[] = {
-    {core::kGraspStarted, "grasp_start"},
-    {core::kGraspEnded, "grasp_end"},
-    {core::kContactStarted, "contact_start"},
-    {core::kContactEnded, "contact_end"},
-    {core::kGraspMissed, "grasp_missed"}};
-
 std::int64_t microseconds(double time_s) {
   return std::isfinite(time_s) ? std::llround(time_s * 1e6) : 0;
 }
@@ -105,8 +97,9 @@ void Recorder::take(const core::ServoSample& s) {
                                    " samples lost before tick " + std::to_string(s.tick) +
                                    " (the recorder's ring was full)"});
   }
-  for (const auto& [bit, kind] : kToolEventKinds) {
-    if ((s.toolEvents & bit) == 0) continue;
+  // Tool events are one-tick bits: each set bit is one occurrence.
+  for (const auto& [bit, kind] : core::kToolEventNames) {
+    if ((s.toolEvents & core::kRecordedToolEvents & bit) == 0) continue;
     std::string detail;
     if (bit == core::kGraspStarted || bit == core::kGraspEnded) {
       detail = "grasp " + std::to_string(s.graspId);

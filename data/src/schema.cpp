@@ -3,6 +3,7 @@
 #include <string>
 
 #include "palpa/core/load_error.h"
+#include "palpa/data/sample_fields.h"
 #include "sqlite_db.h"
 
 namespace palpa::data {
@@ -95,12 +96,19 @@ CREATE INDEX scenarios_by_name ON scenarios (name);
 )sql";
 }
 
-namespace {
-
-// Step k takes the database from version k-1 to k.
-const char* migrationStep(int version) {
-  return version == 1 ? schemaV1Sql() : schemaV2Sql();
+std::string migrationSql(int version) {
+  std::string sql = version == 1 ? schemaV1Sql() : version == 2 ? schemaV2Sql() : "";
+  if (version == 1) return sql;  // version 1's columns are in its table verbatim
+  // A column added later may not be NOT NULL without a default: the old rows get 0 or NULL.
+  for (const SampleField& field : kSampleFields) {
+    if (field.since != version) continue;
+    sql += std::string("ALTER TABLE samples ADD COLUMN ") + field.column +
+           (field.kind == SampleKind::Integer ? " INTEGER NOT NULL DEFAULT 0;\n" : " REAL;\n");
+  }
+  return sql;
 }
+
+namespace {
 
 void refuseNewer(const SqliteDb& db, std::int64_t version) {
   if (version > kSchemaVersion) {
@@ -126,7 +134,7 @@ void migrateSchema(SqliteDb& db) {
                     "the database has a negative schema version " + std::to_string(version));
   }
   for (int step = static_cast<int>(version) + 1; step <= kSchemaVersion; ++step) {
-    db.exec(migrationStep(step), "migrating the schema to version " + std::to_string(step));
+    db.exec(migrationSql(step), "migrating the schema to version " + std::to_string(step));
   }
   // user_version lives in the file's header, which the transaction covers: all or nothing.
   db.exec("PRAGMA user_version = " + std::to_string(kSchemaVersion), "setting the schema version");

@@ -11,6 +11,7 @@
 #include <optional>
 
 #include "palpa/core/load_error.h"
+#include "palpa/data/sample_fields.h"
 #include "process_identity.h"
 #include "schema.h"
 #include "sqlite_db.h"
@@ -25,11 +26,6 @@ constexpr int kBusyTimeout_ms = 5000;
 // SQLite's own default page cap (SQLITE_MAX_PAGE_COUNT in 3.40: 4 TiB at 4 KiB pages), to
 // lift a test's cap.
 constexpr std::int64_t kUncappedPages = 1073741823;
-
-constexpr const char* kSampleColumns =
-    "tick, t_s, x_mm, y_mm, z_mm, qw, qx, qy, qz, buttons, fx_mN, fy_mN, fz_mN, tx_mNmm, "
-    "ty_mNmm, tz_mNmm, sim_fx_mN, sim_fy_mN, sim_fz_mN, sim_tx_mNmm, sim_ty_mNmm, sim_tz_mNmm, "
-    "tool_state, tool_events, safety_events, max_strain, period_us, busy_us, grasp_id";
 
 // UTC, ISO 8601 with milliseconds: sorts as text in time order.
 std::string nowUtc() {
@@ -59,55 +55,17 @@ const std::string& withFolder(const std::string& path) {
   return path;
 }
 
-// Unsigned counters are stored as SQLite's signed 64-bit integers and cast back: the bits
-// survive either way.
-std::int64_t asInt(std::uint64_t value) {
-  return static_cast<std::int64_t>(value);
-}
-
+// Parameter 1 is the session, the sample's columns follow from 2 in kSampleFields' order.
 void bindSample(SqliteStatement& insert, std::int64_t session, const core::ServoSample& s) {
-  int k = 1;
-  const auto put = [&](auto value) { insert.bind(k++, value); };
-  put(session);
-  put(asInt(s.tick));
-  put(s.time_s);
-  for (const double v : s.position_mm) put(v);
-  for (const double v : s.orientation) put(v);
-  put(static_cast<std::int64_t>(s.buttons));
-  for (const double v : s.force_mN) put(v);
-  for (const double v : s.torque_mNmm) put(v);
-  for (const double v : s.simForce_mN) put(v);
-  for (const double v : s.simTorque_mNmm) put(v);
-  put(static_cast<std::int64_t>(s.tool));
-  put(static_cast<std::int64_t>(s.toolEvents));
-  put(static_cast<std::int64_t>(s.safetyEvents));
-  put(s.maxStrain);
-  put(static_cast<double>(s.period_us));
-  put(static_cast<double>(s.busy_us));
-  put(asInt(s.graspId));
+  insert.bind(1, session);
+  visitSample(s, [&](int k, auto value) { insert.bind(k + 2, value); });
 }
 
-// The columns in kSampleColumns' order, from column 0.
+// The columns in kSampleFields' order, from column 0.
 core::ServoSample readSample(const SqliteStatement& row) {
   core::ServoSample s;
-  int k = 0;
-  s.tick = static_cast<std::uint64_t>(row.columnInt(k++));
-  s.time_s = row.columnDouble(k++);
-  for (double& v : s.position_mm) v = row.columnDouble(k++);
-  for (double& v : s.orientation) v = row.columnDouble(k++);
-  s.buttons = static_cast<std::uint32_t>(row.columnInt(k++));
-  for (double& v : s.force_mN) v = row.columnDouble(k++);
-  for (double& v : s.torque_mNmm) v = row.columnDouble(k++);
-  for (double& v : s.simForce_mN) v = row.columnDouble(k++);
-  for (double& v : s.simTorque_mNmm) v = row.columnDouble(k++);
-  s.tool = static_cast<core::ToolState>(row.columnInt(k++));
-  s.toolEvents = static_cast<std::uint32_t>(row.columnInt(k++));
-  s.safetyEvents = static_cast<std::uint32_t>(row.columnInt(k++));
-  s.maxStrain = row.columnDouble(k++);
-  // Floats widen to doubles exactly, so narrowing back restores them bit for bit.
-  s.period_us = static_cast<float>(row.columnDouble(k++));
-  s.busy_us = static_cast<float>(row.columnDouble(k++));
-  s.graspId = static_cast<std::uint64_t>(row.columnInt(k++));
+  assignSample(
+      s, [&](int k) { return row.columnInt(k); }, [&](int k) { return row.columnDouble(k); });
   return s;
 }
 
@@ -182,10 +140,10 @@ struct SessionStore::Impl {
 
   SqliteStatement& insertSample() {
     if (!m_insertSample) {
-      m_insertSample.emplace(db, std::string("INSERT INTO samples (session_id, ") + kSampleColumns +
-                                     ") VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, "
-                                     "?12, ?13, ?14, ?15, ?16, ?17, ?18, ?19, ?20, ?21, ?22, "
-                                     "?23, ?24, ?25, ?26, ?27, ?28, ?29, ?30)");
+      std::string values = "?1";
+      for (int k = 0; k < kSampleFieldCount; ++k) values += ", ?" + std::to_string(k + 2);
+      m_insertSample.emplace(db, "INSERT INTO samples (session_id, " + sampleColumnList() +
+                                     ") VALUES (" + values + ")");
     }
     return *m_insertSample;
   }
@@ -417,7 +375,7 @@ SessionInfo SessionStore::session(std::int64_t id) const {
 }
 
 std::vector<core::ServoSample> SessionStore::samples(std::int64_t session) const {
-  SqliteStatement query(m_impl->db, std::string("SELECT ") + kSampleColumns +
+  SqliteStatement query(m_impl->db, "SELECT " + sampleColumnList() +
                                         " FROM samples WHERE session_id = ?1 ORDER BY tick");
   query.bind(1, session);
   std::vector<core::ServoSample> out;

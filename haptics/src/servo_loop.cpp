@@ -173,7 +173,10 @@ void ServoLoop::tick() noexcept {
   sample.toolEvents = tool.events;
   sample.safetyEvents = safe.events;
   sample.graspId = graspId;
-  if (grasp != nullptr) sample.maxStrain = grasp->gripStrain();
+  if (grasp != nullptr) {
+    sample.maxStrain = grasp->gripStrain();
+    sample.cgIterations = static_cast<std::uint32_t>(grasp->lastStep().iterations);
+  }
   const std::int64_t end = nowNs();
   sample.busy_us = static_cast<float>(1e-3 * static_cast<double>(end - start));
   sample.period_us = static_cast<float>(period_us);

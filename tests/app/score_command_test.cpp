@@ -1,5 +1,5 @@
-// `palpa score`, `sessions`, `trainees` and `report` end to end: every tick recorded, replay
-// reproducing the recorded forces exactly, a kill -9 in mid-session, names stored verbatim,
+// `palpa score`, `sessions`, `trainees`, `report` and `samples` end to end: every tick recorded,
+// replay reproducing the recorded forces exactly, a kill -9 in mid-session, names stored verbatim,
 // rescoring, and the exports.
 #include <gtest/gtest.h>
 #include <signal.h>
@@ -74,6 +74,54 @@ TEST_F(ScoreCommand, RecordsEveryTickAndScoresTheSession) {
   EXPECT_EQ(sessions[0]["trainee"], "alice");
   EXPECT_EQ(sessions[0]["scenario"], "sphere_retract");
   EXPECT_NEAR(sessions[0]["score"].get<double>(), score, 1e-9);
+}
+
+// `palpa samples` dumps every recorded column, by the one description, as CSV and JSON: here
+// the solver's CG iterations, filled in by the servo loop, recorded, read back and dumped.
+TEST_F(ScoreCommand, SamplesDumpEveryColumnWithTheSolversIterations) {
+  const std::string db = path("s.db");
+  const Result r = run("score --scenario sphere_retract --trainee alice --db " + db);
+  ASSERT_EQ(r.exitCode, 0) << r.output;
+  const long long ticks = count(db, "SELECT count(*) FROM samples");
+  const long long held =
+      count(db, "SELECT count(*) FROM samples WHERE tool_state = 2 AND cg_iterations > 0");
+  EXPECT_GT(held, 1000);  // grasping ticks that ran the solver
+  EXPECT_EQ(count(db, "SELECT count(*) FROM samples WHERE tool_state = 0 AND cg_iterations > 0"),
+            0);
+  const Result dump =
+      run("samples 1 --db " + db + " --csv " + path("s.csv") + " --json " + path("s.json"));
+  ASSERT_EQ(dump.exitCode, 0) << dump.output;
+
+  std::ifstream csv(path("s.csv"));
+  std::string header, line;
+  std::getline(csv, header);
+  EXPECT_EQ(header.rfind("tick,t_s,x_mm,y_mm,z_mm,qw,", 0), 0u) << header;
+  EXPECT_NE(header.find(",grasp_id,cg_iterations"), std::string::npos) << header;
+  long long rows = 0, iterations = 0;
+  while (std::getline(csv, line)) {
+    ++rows;
+    iterations += std::stoll(line.substr(line.rfind(',') + 1));
+  }
+  EXPECT_EQ(rows, ticks);
+  EXPECT_EQ(iterations, count(db, "SELECT sum(cg_iterations) FROM samples"));
+
+  const json doc = readJson(path("s.json"));
+  EXPECT_EQ(doc["session"], 1);
+  EXPECT_EQ(doc["units"]["fx_mN"], "mN");
+  EXPECT_EQ(doc["units"]["t_s"], "s");
+  ASSERT_EQ(doc["samples"].size(), static_cast<std::size_t>(ticks));
+  const long long tick = count(db, "SELECT min(tick) FROM samples WHERE cg_iterations > 0");
+  const json& s = doc["samples"][static_cast<std::size_t>(tick)];
+  EXPECT_EQ(s["tick"], tick);
+  EXPECT_EQ(s["cg_iterations"].get<long long>(),
+            count(db, "SELECT cg_iterations FROM samples WHERE tick = " + std::to_string(tick)));
+  EXPECT_EQ(s["fz_mN"].get<double>(),
+            std::stod(query(db, "SELECT printf('%.17g', fz_mN) FROM samples WHERE tick = " +
+                                    std::to_string(tick))));
+
+  const Result missing = run("samples 99 --db " + db);
+  EXPECT_NE(missing.exitCode, 0);
+  EXPECT_NE(missing.output.find(db), std::string::npos) << missing.output;
 }
 
 // Every built-in scenario ships a careful script (slow, eased, under the safe force) and a

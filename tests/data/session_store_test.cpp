@@ -17,6 +17,7 @@
 
 #include "../../data/src/schema.h"
 #include "palpa/core/load_error.h"
+#include "palpa/data/sample_fields.h"
 #include "store_test_support.h"
 
 namespace palpa::data {
@@ -57,6 +58,7 @@ void expectSameSample(const core::ServoSample& a, const core::ServoSample& b) {
   EXPECT_EQ(std::bit_cast<std::uint32_t>(a.busy_us), std::bit_cast<std::uint32_t>(b.busy_us));
   EXPECT_EQ(a.graspId, b.graspId);
   EXPECT_TRUE(sameBits(a.maxStrain, b.maxStrain));
+  EXPECT_EQ(a.cgIterations, b.cgIterations);
 }
 
 std::vector<core::ServoSample> samplesFrom(std::uint64_t first, std::uint64_t count) {
@@ -81,7 +83,7 @@ TEST(SessionStore, MigratesAnEmptyFileToTheCurrentSchema) {
   }
   RawDb db(path);
   EXPECT_EQ(db.integer("PRAGMA user_version"), SessionStore::schemaVersion());
-  EXPECT_EQ(SessionStore::schemaVersion(), 2);
+  EXPECT_EQ(SessionStore::schemaVersion(), 3);
   EXPECT_EQ(db.text("PRAGMA journal_mode"), "wal");
   for (const char* table :
        {"trainees", "organs", "scenarios", "sessions", "samples", "events", "metrics"}) {
@@ -97,7 +99,85 @@ TEST(SessionStore, MigratesAnEmptyFileToTheCurrentSchema) {
   EXPECT_TRUE(hasColumn(db, "sessions", "breakdown"));
   EXPECT_TRUE(hasColumn(db, "metrics", "unit"));
   EXPECT_TRUE(hasColumn(db, "samples", "fx_mN"));
+  EXPECT_TRUE(hasColumn(db, "samples", "cg_iterations"));
   EXPECT_EQ(db.text("PRAGMA integrity_check"), "ok");
+}
+
+// The samples table's columns, their order and their types, as a list: "name TYPE, ...".
+std::string sampleColumnsOf(RawDb& db) {
+  return db.text(
+      "SELECT group_concat(name || ' ' || type, ', ') FROM (SELECT name, type FROM "
+      "pragma_table_info('samples') WHERE name != 'session_id' ORDER BY cid)");
+}
+
+// The same from the one description (sample_fields.h), for the columns up to a version.
+std::string describedColumns(int upToVersion) {
+  std::string list;
+  for (const SampleField& field : kSampleFields) {
+    if (field.since > upToVersion) continue;
+    if (!list.empty()) list += ", ";
+    list += std::string(field.column) + (field.kind == SampleKind::Integer ? " INTEGER" : " REAL");
+  }
+  return list;
+}
+
+// Version 1's table is kept verbatim, so the description must say exactly what it holds; the
+// later columns come from the description alone, in its order.
+TEST(SessionStore, TheSamplesTableIsTheDescribedColumnsAtEveryVersion) {
+  TempDir dir;
+  {
+    RawDb v1(dir.file("v1.db"));
+    v1.exec(schemaV1Sql());
+    EXPECT_EQ(sampleColumnsOf(v1), describedColumns(1));
+  }
+  { SessionStore store(dir.file("now.db")); }
+  RawDb now(dir.file("now.db"));
+  EXPECT_EQ(sampleColumnsOf(now), describedColumns(kSchemaVersion));
+  EXPECT_NE(describedColumns(kSchemaVersion).find("cg_iterations INTEGER"), std::string::npos);
+}
+
+// A file a version-2 build wrote gains the CG iterations column; its rows read back 0 there,
+// and new rows store it.
+TEST(SessionStore, MigratesAVersion2DatabaseAddingTheSampleColumns) {
+  TempDir dir;
+  const std::string path = dir.file("v2.db");
+  {
+    RawDb db(path);
+    db.exec(schemaV1Sql());
+    db.exec(schemaV2Sql());
+    db.exec("PRAGMA user_version = 2");
+    db.exec("INSERT INTO trainees (id, name, created) VALUES (1, 'Ada', '2025-01-02T03:04:05Z')");
+    db.exec("INSERT INTO organs (id, name, parameters) VALUES (1, 'liver', '{}')");
+    db.exec(
+        "INSERT INTO sessions (id, trainee_id, organ_id, device, app_version, parameters, "
+        "started, ended, status, sample_count) VALUES (1, 1, 1, 'touch', '0.1.0', '{}', "
+        "'2025-01-02T03:04:06Z', '2025-01-02T03:05:06Z', 'completed', 1)");
+    db.exec(
+        "INSERT INTO samples (session_id, tick, buttons, fx_mN, tool_state, tool_events, "
+        "safety_events, grasp_id) VALUES (1, 41, 1, -123.5, 2, 0, 0, 7)");
+    EXPECT_FALSE(hasColumn(db, "samples", "cg_iterations"));
+  }
+  SessionStore store(path);
+  {
+    RawDb db(path);
+    EXPECT_EQ(db.integer("PRAGMA user_version"), 3);
+    EXPECT_TRUE(hasColumn(db, "samples", "cg_iterations"));
+    EXPECT_EQ(db.text("PRAGMA integrity_check"), "ok");
+  }
+  const std::vector<core::ServoSample> before = store.samples(1);
+  ASSERT_EQ(before.size(), 1u);
+  EXPECT_EQ(before[0].tick, 41u);
+  EXPECT_EQ(before[0].graspId, 7u);
+  EXPECT_EQ(before[0].force_mN[0], -123.5);
+  EXPECT_EQ(before[0].tool, core::ToolState::Grasping);
+  EXPECT_EQ(before[0].cgIterations, 0u);
+  core::ServoSample next = sampleAt(42);
+  next.cgIterations = 63;
+  store.appendSamples(1, std::span<const core::ServoSample>(&next, 1));
+  const std::vector<core::ServoSample> after = store.samples(1);
+  ASSERT_EQ(after.size(), 2u);
+  EXPECT_EQ(after[1].cgIterations, 63u);
+  EXPECT_EQ(store.session(1).samples, 2);
 }
 
 TEST(SessionStore, MigratesAVersion1DatabaseKeepingItsRows) {

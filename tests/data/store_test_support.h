@@ -118,6 +118,7 @@ inline core::ServoSample sampleAt(std::uint64_t tick) {
   s.busy_us = 87.654f;
   s.graspId = tick / 100;
   s.maxStrain = 0.1 * k / 3.0;
+  s.cgIterations = static_cast<std::uint32_t>(tick % 97);
   return s;
 }
 

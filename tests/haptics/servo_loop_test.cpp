@@ -101,12 +101,20 @@ TEST(ServoLoop, EveryTickLeavesOneSampleInOrder) {
   const std::size_t n = loop.samples().pop(samples.data(), samples.size());
   ASSERT_EQ(n, 3000u);
   int grasped = 0;
+  std::uint64_t iterationsHeld = 0;
   for (std::size_t k = 0; k < n; ++k) {
     EXPECT_EQ(samples[k].tick, k);
     EXPECT_NEAR(samples[k].time_s, 1e-3 * static_cast<double>(k), 1e-12);
     grasped += (samples[k].toolEvents & kGraspStarted) != 0;
+    // The solver's iterations are the grasp's: none before it, some while it pulls.
+    if (samples[k].tool == ToolState::Free) EXPECT_EQ(samples[k].cgIterations, 0u) << k;
+    if (samples[k].tool == ToolState::Grasping) iterationsHeld += samples[k].cgIterations;
   }
   EXPECT_EQ(grasped, 1);
+  EXPECT_GT(iterationsHeld, 1000u);
+  ASSERT_NE(loop.tools().grasp(), nullptr);
+  EXPECT_EQ(samples[n - 1].cgIterations,
+            static_cast<std::uint32_t>(loop.tools().grasp()->lastStep().iterations));
   EXPECT_EQ(samples[100].buttons, 0u);
   EXPECT_EQ(samples[2000].buttons, 1u);
   EXPECT_EQ(samples[2000].tool, ToolState::Grasping);

@@ -13,42 +13,76 @@ enum class ToolState : std::uint8_t {
   Relaxing,  // let go: the lattice settles back to rest and is then dropped
 };
 
-// What happened in one tick, as bits.
-enum ToolEvent : std::uint32_t {
-  kGraspStarted = 1u << 0,
-  kGraspEnded = 1u << 1,
-  kGraspMissed = 1u << 2,  // the button closed with no surface within the capture distance
-  kBuildFailed = 1u << 3,  // the region held no usable lattice
-  kContactStarted = 1u << 4,
-  kContactEnded = 1u << 5,
-  kLatticeDropped = 1u << 6,  // relaxed to rest and freed
-  kDeviceUnread = 1u << 7,    // the device gave no new state this tick
-};
-
-const char* toolStateName(ToolState state) noexcept;
-
+// A bit and its name.
 struct EventName {
   std::uint32_t bit;
   const char* name;
 };
 
-// What the force safety did in one tick, as bits.
-enum SafetyEvent : std::uint32_t {
-  kClamped = 1u << 0,         // the force exceeded the current clamp
-  kSustainedLoad = 1u << 1,   // the clamp is below peak because of sustained load
-  kRateLimited = 1u << 2,     // the force changed faster than maxForceStep allows
-  kBadPose = 1u << 3,         // a NaN or infinite pose: zero force
-  kOutOfWorkspace = 1u << 4,  // zero force
-  kBadWrench = 1u << 5,       // the simulation gave a non-finite wrench: zero force
-  kWatchdog = 1u << 6,        // the simulation missed ticks: the force fades out
-  kTorqueClamped = 1u << 7,
+// Every tool event, once: X(enumerator, bit, name, recorded). The name is what the session's
+// events and the dumps call it; `recorded` says whether the recorder writes a session event for
+// it (a bit that is set most ticks, or that another event already tells, is not). Adding an
+// event is one line here.
+#define PALPA_TOOL_EVENTS(X)                                                        \
+  X(kGraspStarted, 0, "grasp_start", true)                                          \
+  X(kGraspEnded, 1, "grasp_end", true)                                              \
+  /* the button closed with no surface within the capture distance */               \
+  X(kGraspMissed, 2, "grasp_missed", true)                                          \
+  X(kBuildFailed, 3, "build_failed", false) /* the region held no usable lattice */ \
+  X(kContactStarted, 4, "contact_start", true)                                      \
+  X(kContactEnded, 5, "contact_end", true)                                          \
+  X(kLatticeDropped, 6, "lattice_dropped", false) /* relaxed to rest and freed */   \
+  X(kDeviceUnread, 7, "device_unread", false)     /* the device gave no new state this tick */
+
+// What happened in one tick, as bits.
+enum ToolEvent : std::uint32_t {
+#define PALPA_TOOL_EVENT_BIT(id, bit, name, recorded) id = 1u << (bit),
+  PALPA_TOOL_EVENTS(PALPA_TOOL_EVENT_BIT)
+#undef PALPA_TOOL_EVENT_BIT
 };
 
-// The safety bits' names, as reports and the session's events give them.
+const char* toolStateName(ToolState state) noexcept;
+
+// Every safety event, once: X(enumerator, bit, name), the name as reports and the session's
+// events give it.
+#define PALPA_SAFETY_EVENTS(X)                                                       \
+  X(kClamped, 0, "clamped") /* the force exceeded the current clamp */               \
+  /* the clamp is below peak because of sustained load */                            \
+  X(kSustainedLoad, 1, "sustained_load")                                             \
+  /* the force changed faster than maxForceStep allows */                            \
+  X(kRateLimited, 2, "rate_limited")                                                 \
+  X(kBadPose, 3, "bad_pose")                /* a NaN or infinite pose: zero force */ \
+  X(kOutOfWorkspace, 4, "out_of_workspace") /* zero force */                         \
+  /* the simulation gave a non-finite wrench: zero force */                          \
+  X(kBadWrench, 5, "bad_wrench")                                                     \
+  X(kWatchdog, 6, "watchdog") /* the simulation missed ticks: the force fades out */ \
+  X(kTorqueClamped, 7, "torque_clamped")
+
+// What the force safety did in one tick, as bits.
+enum SafetyEvent : std::uint32_t {
+#define PALPA_SAFETY_EVENT_BIT(id, bit, name) id = 1u << (bit),
+  PALPA_SAFETY_EVENTS(PALPA_SAFETY_EVENT_BIT)
+#undef PALPA_SAFETY_EVENT_BIT
+};
+
+// The names of the bits, in bit order.
+inline constexpr EventName kToolEventNames[] = {
+#define PALPA_TOOL_EVENT_NAME(id, bit, name, recorded) {id, name},
+    PALPA_TOOL_EVENTS(PALPA_TOOL_EVENT_NAME)
+#undef PALPA_TOOL_EVENT_NAME
+};
 inline constexpr EventName kSafetyEventNames[] = {
-    {kClamped, "clamped"},   {kSustainedLoad, "sustained_load"},    {kRateLimited, "rate_limited"},
-    {kBadPose, "bad_pose"},  {kOutOfWorkspace, "out_of_workspace"}, {kBadWrench, "bad_wrench"},
-    {kWatchdog, "watchdog"}, {kTorqueClamped, "torque_clamped"}};
+#define PALPA_SAFETY_EVENT_NAME(id, bit, name) {id, name},
+    PALPA_SAFETY_EVENTS(PALPA_SAFETY_EVENT_NAME)
+#undef PALPA_SAFETY_EVENT_NAME
+};
+
+// The tool events the recorder writes as session events.
+inline constexpr std::uint32_t kRecordedToolEvents = 0u
+#define PALPA_TOOL_EVENT_RECORDED(id, bit, name, recorded) | ((recorded) ? id : 0u)
+    PALPA_TOOL_EVENTS(PALPA_TOOL_EVENT_RECORDED)
+#undef PALPA_TOOL_EVENT_RECORDED
+    ;
 
 // One servo tick as the recorder gets it: plain data, copied through the ring from the servo
 // loop (haptics) to the session store (data). Force and torque
@@ -70,6 +104,9 @@ struct ServoSample {
   float busy_us = 0.0f;            // this tick's own work
   std::uint64_t graspId = 0;       // which lattice; 0: none
   double maxStrain = 0.0;          // the tissue's strain at the grip (core::Grasp::gripStrain)
+  // The solver's CG iterations this tick (core::Grasp::lastStep): a stutter in busy_us shows
+  // here when the solver was what took the time. 0 without a lattice.
+  std::uint32_t cgIterations = 0;
 };
 
 }  // namespace palpa::core
