@@ -107,7 +107,9 @@ TEST(ServoLoop, EveryTickLeavesOneSampleInOrder) {
     EXPECT_NEAR(samples[k].time_s, 1e-3 * static_cast<double>(k), 1e-12);
     grasped += (samples[k].toolEvents & kGraspStarted) != 0;
     // The solver's iterations are the grasp's: none before it, some while it pulls.
-    if (samples[k].tool == ToolState::Free) EXPECT_EQ(samples[k].cgIterations, 0u) << k;
+    if (samples[k].tool == ToolState::Free) {
+      EXPECT_EQ(samples[k].cgIterations, 0u) << k;
+    }
     if (samples[k].tool == ToolState::Grasping) iterationsHeld += samples[k].cgIterations;
   }
   EXPECT_EQ(grasped, 1);
