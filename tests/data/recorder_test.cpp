@@ -152,6 +152,8 @@ TEST(Recorder, DerivesEventsFromTheSamplesBits) {
   samples[30].toolEvents = core::kContactStarted;
   samples[40].toolEvents = core::kContactEnded;
   samples[50].toolEvents = core::kGraspMissed;
+  // Described but not recorded (servo_sample.h): another event or the samples tell them.
+  samples[55].toolEvents = core::kBuildFailed | core::kLatticeDropped;
   // The clamp holds for six ticks: one force_limit where it begins; again at 80.
   for (const int k : {60, 61, 62, 63, 64, 65, 80}) {
     samples[k].safetyEvents = core::kClamped;
