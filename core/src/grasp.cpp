@@ -156,7 +156,7 @@ double Grasp::gripStrain() const noexcept {
   double strain = 0.0, length = 0.0;
   for (const int s : m_strainSprings) {
     const Spring& spring = m_lattice.springs[s];
-    strain += std::abs((x.col(spring.j) - x.col(spring.i)).norm() - spring.restLength);
+    strain += springElongation(spring.restLength, (x.col(spring.j) - x.col(spring.i)).norm());
     length += spring.restLength;
   }
   return length > 0.0 ? strain / length : 0.0;

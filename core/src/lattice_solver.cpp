@@ -23,51 +23,40 @@ std::array<const double*, 8> cornersOf(const Eigen::Matrix3Xd& x,
   return out;
 }
 
-// The spring law per spring, on contiguous arrays (structure of arrays) with no branch or
-// call, so that it vectorises; the pointers are parameters because GCC honours restrict only
-// there. From d = x_j - x_i: l = |d|, n = d / l, the tension f(l), and for the stiffness
-// product kt = max(0, f / l) and ka - kt with ka = f'(l): the block kt I + (ka - kt) n n^T
-// for the relative motion stays positive semidefinite under compression.
-void hookeSprings(int springs, const double* __restrict dx, const double* __restrict dy,
-                  const double* __restrict dz, const double* __restrict stiffness,
-                  const double* __restrict rest, double* __restrict nx, double* __restrict ny,
-                  double* __restrict nz, double* __restrict tension, double* __restrict kt,
-                  double* __restrict kc) noexcept {
-  for (int s = 0; s < springs; ++s) {
-    const double length = std::sqrt(dx[s] * dx[s] + dy[s] * dy[s] + dz[s] * dz[s]);
-    const double inverse = 1.0 / (length > 1e-12 ? length : 1e-12);
-    const double t = stiffness[s] * (length - rest[s]);
-    nx[s] = dx[s] * inverse;
-    ny[s] = dy[s] * inverse;
-    nz[s] = dz[s] * inverse;
-    tension[s] = t;
-    kt[s] = (t > 0.0 ? t : 0.0) * inverse;
-    kc[s] = stiffness[s] - kt[s];
-  }
+// One spring's linearisation into the solver's per-spring arrays at index s. No restrict
+// here: inlined into the loops below, whose restrict parameters these pointers are, a
+// restrict of its own would hide from GCC that the stores do not alias the loads.
+inline void store(const SpringLinearisation& l, int s, double* nx, double* ny, double* nz,
+                  double* tension, double* kt, double* kc) noexcept {
+  nx[s] = l.nx;
+  ny[s] = l.ny;
+  nz[s] = l.nz;
+  tension[s] = l.tension;
+  kt[s] = l.transverse;
+  kc[s] = l.axialExcess;
 }
 
-// Logarithmic springs by stretchLog's series, whatever the stretch; y is kept so that the
-// springs outside the series' range can be redone.
-void logSprings(int springs, const double* __restrict dx, const double* __restrict dy,
-                const double* __restrict dz, const double* __restrict stiffness,
-                const double* __restrict rest, const double* __restrict inverseRest,
-                double* __restrict nx, double* __restrict ny, double* __restrict nz,
-                double* __restrict tension, double* __restrict kt, double* __restrict kc,
-                double* __restrict stretchY) noexcept {
+// The spring law per spring (spring_kernel.h), on contiguous arrays (structure of arrays), so
+// that it vectorises; the pointers are parameters because GCC honours restrict only there.
+// The logarithmic law takes stretchLog's series whatever the stretch, and keeps y so that the
+// springs outside the series' range can be redone; Hooke's leaves stretchY alone.
+template <SpringLaw Law>
+void springLaw(int springs, const double* __restrict dx, const double* __restrict dy,
+               const double* __restrict dz, const double* __restrict stiffness,
+               const double* __restrict rest, const double* __restrict inverseRest,
+               double* __restrict nx, double* __restrict ny, double* __restrict nz,
+               double* __restrict tension, double* __restrict kt, double* __restrict kc,
+               double* __restrict stretchY) noexcept {
   for (int s = 0; s < springs; ++s) {
-    const double length = std::sqrt(dx[s] * dx[s] + dy[s] * dy[s] + dz[s] * dz[s]);
-    const double inverse = 1.0 / (length > 1e-12 ? length : 1e-12);
-    const double ratio = length * inverseRest[s];
-    const double y = (ratio - 1.0) / (ratio + 1.0);
-    const double kl0 = stiffness[s] * rest[s];
-    const double t = kl0 * stretchLogSeries(y);
-    nx[s] = dx[s] * inverse;
-    ny[s] = dy[s] * inverse;
-    nz[s] = dz[s] * inverse;
-    tension[s] = t;
-    kt[s] = (t > 0.0 ? t : 0.0) * inverse;
-    kc[s] = kl0 * inverse - kt[s];
-    stretchY[s] = y;
+    if constexpr (Law == SpringLaw::Hooke) {
+      store(hookeLinearisation(dx[s], dy[s], dz[s], stiffness[s], rest[s]), s, nx, ny, nz, tension,
+            kt, kc);
+    } else {
+      const SeriesLinearisation l =
+          logSeriesLinearisation(dx[s], dy[s], dz[s], stiffness[s], rest[s], inverseRest[s]);
+      store(l.spring, s, nx, ny, nz, tension, kt, kc);
+      stretchY[s] = l.stretchY;
+    }
   }
 }
 
@@ -123,8 +112,8 @@ LatticeSolver::LatticeSolver(const Lattice& lattice, const SolverSettings& setti
   for (int node = 0; node < nodes; ++node) {
     if (lattice.fixed[node]) constrainNode(node, lattice.restPositions.col(node));
   }
-  for (Eigen::Matrix3Xd* m :
-       {&m_f, &m_u, &m_r, &m_z, &m_p, &m_q, &m_diagInv, &m_diagRest, &m_diagK, &m_vPrevious}) {
+  for (Eigen::Matrix3Xd* m : {&m_f, &m_u, &m_rhs, &m_r, &m_z, &m_p, &m_q, &m_diagInv, &m_diagRest,
+                              &m_diagK, &m_vPrevious}) {
     m->setZero(3, nodes);
   }
 
@@ -159,9 +148,12 @@ LatticeSolver::LatticeSolver(const Lattice& lattice, const SolverSettings& setti
   // per cell. It is only a preconditioner, so it need not follow the deformation, and that
   // saves scattering it from every spring at every step.
   for (int s = 0; s < springs; ++s) {
-    const Eigen::Vector3d n = (m_x.col(m_springJ[s]) - m_x.col(m_springI[s])).normalized();
-    m_diagRest.col(m_springI[s]) += m_stiffness[s] * n.cwiseAbs2();
-    m_diagRest.col(m_springJ[s]) += m_stiffness[s] * n.cwiseAbs2();
+    // At rest f = 0 and df/dl = k for both laws: the block is k n n^T.
+    const Eigen::Vector3d d = m_x.col(m_springJ[s]) - m_x.col(m_springI[s]);
+    const Eigen::Vector3d diagonal = springStiffnessDiagonal(springLinearisation(
+        d.x(), d.y(), d.z(), springInverseLength(d.norm()), 0.0, m_stiffness[s]));
+    m_diagRest.col(m_springI[s]) += diagonal;
+    m_diagRest.col(m_springJ[s]) += diagonal;
   }
   for (size_t c = 0; c < m_cellKappa.size(); ++c) {
     for (int a = 0; a < 8; ++a) {
@@ -270,30 +262,25 @@ void LatticeSolver::placeConstrained() noexcept {
 
 void LatticeSolver::springLawPass(int springs) noexcept {
   if (m_law == SpringLaw::Hooke) {
-    hookeSprings(springs, m_dx.data(), m_dy.data(), m_dz.data(), m_stiffness.data(),
-                 m_restLength.data(), m_nx.data(), m_ny.data(), m_nz.data(), m_tension.data(),
-                 m_transverse.data(), m_axialExcess.data());
+    springLaw<SpringLaw::Hooke>(springs, m_dx.data(), m_dy.data(), m_dz.data(), m_stiffness.data(),
+                                m_restLength.data(), m_inverseRest.data(), m_nx.data(), m_ny.data(),
+                                m_nz.data(), m_tension.data(), m_transverse.data(),
+                                m_axialExcess.data(), m_stretchY.data());
   } else {
-    logSprings(springs, m_dx.data(), m_dy.data(), m_dz.data(), m_stiffness.data(),
-               m_restLength.data(), m_inverseRest.data(), m_nx.data(), m_ny.data(), m_nz.data(),
-               m_tension.data(), m_transverse.data(), m_axialExcess.data(), m_stretchY.data());
+    springLaw<SpringLaw::Logarithmic>(springs, m_dx.data(), m_dy.data(), m_dz.data(),
+                                      m_stiffness.data(), m_restLength.data(), m_inverseRest.data(),
+                                      m_nx.data(), m_ny.data(), m_nz.data(), m_tension.data(),
+                                      m_transverse.data(), m_axialExcess.data(), m_stretchY.data());
   }
 }
 
 void LatticeSolver::springLawFixUp(int springs) noexcept {
   for (int s = 0; s < springs; ++s) {
     if (std::abs(m_stretchY[s]) <= kStretchSeriesBound) continue;
-    const double length = std::sqrt(m_dx[s] * m_dx[s] + m_dy[s] * m_dy[s] + m_dz[s] * m_dz[s]);
-    const double inverse = length > 1e-12 ? 1.0 / length : 0.0;
-    const SpringResponse response =
-        springResponse(m_law, m_stiffness[s], m_restLength[s], m_inverseRest[s], length, inverse);
-    m_nx[s] = inverse > 0.0 ? m_dx[s] * inverse : 1.0;
-    m_ny[s] = m_dy[s] * inverse;
-    m_nz[s] = m_dz[s] * inverse;
-    m_tension[s] = response.tension;
-    const double transverse = response.tension > 0.0 ? response.tension * inverse : 0.0;
-    m_transverse[s] = transverse;
-    m_axialExcess[s] = response.axial - transverse;
+    const SpringLinearisation l = lawLinearisation(m_law, m_dx[s], m_dy[s], m_dz[s], m_stiffness[s],
+                                                   m_restLength[s], m_inverseRest[s]);
+    store(l, s, m_nx.data(), m_ny.data(), m_nz.data(), m_tension.data(), m_transverse.data(),
+          m_axialExcess.data());
   }
 }
 
@@ -376,13 +363,10 @@ void LatticeSolver::applyStiffness(Eigen::Matrix3Xd& u, Eigen::Matrix3Xd& y) con
     const double ux = in[3 * i], uy = in[3 * i + 1], uz = in[3 * i + 2];
     double yx = 0.0, yy = 0.0, yz = 0.0;
     for (int s = owner[i]; s < owner[i + 1]; ++s) {
-      // K_s du = kt du + (ka - kt) (n . du) n
       const int j = 3 * springJ[s];
-      const double dx = ux - in[j], dy = uy - in[j + 1], dz = uz - in[j + 2];
-      const double nx = nxs[s], ny = nys[s], nz = nzs[s];
-      const double kt = transverse[s];
-      const double c = axialExcess[s] * (nx * dx + ny * dy + nz * dz);
-      const double kx = kt * dx + c * nx, ky = kt * dy + c * ny, kz = kt * dz + c * nz;
+      double kx, ky, kz;
+      springStiffnessProduct(transverse[s], axialExcess[s], nxs[s], nys[s], nzs[s], ux - in[j],
+                             uy - in[j + 1], uz - in[j + 2], kx, ky, kz);
       yx += kx;
       yy += ky;
       yz += kz;
@@ -410,11 +394,13 @@ void LatticeSolver::applyStiffness(Eigen::Matrix3Xd& u, Eigen::Matrix3Xd& y) con
   restrict(y);
 }
 
-int LatticeSolver::solve(double a, double b, double floor, double enough,
-                         Eigen::Matrix3Xd& u) noexcept {
+int LatticeSolver::solve(double a, double b, const Eigen::Matrix3Xd& rhs, double floor,
+                         double enough, Eigen::Matrix3Xd& u) noexcept {
   const int nodes = nodeCount();
-  // The prescribed part u_c moves to the right-hand side; the tolerance is relative to what
-  // is left, the free system's own right-hand side.
+  // The residual starts as the free part of rhs. The prescribed part u_c moves to the
+  // right-hand side; the tolerance is relative to what is left, the free system's own
+  // right-hand side.
+  m_r = m_free.cwiseProduct(rhs);
   bool prescribed = false;
   for (int node = 0; node < nodes; ++node) {
     m_z.col(node) =
@@ -427,10 +413,10 @@ int LatticeSolver::solve(double a, double b, double floor, double enough,
   if (prescribed) {
     applyStiffness(m_z, m_q);
     for (int node = 0; node < nodes; ++node) {
-      m_r.col(node) -= a * m_mass[node] * m_z.col(node) + b * m_q.col(node);
+      m_r.col(node) -=
+          m_free.col(node).cwiseProduct(a * m_mass[node] * m_z.col(node) + b * m_q.col(node));
     }
   }
-  m_r = m_free.cwiseProduct(m_r);
   const double threshold = std::max(m_settings.cgTolerance * m_r.norm(), std::max(enough, floor));
   // The guess on the free DOFs.
   m_p = m_free.cwiseProduct(u);
@@ -497,10 +483,10 @@ StepReport LatticeSolver::stepImplicit() noexcept {
   prolongate(m_x);
   computeForces();
   for (int node = 0; node < nodes; ++node) {
-    m_r.col(node) = m_mass[node] * m_v.col(node) + dt * m_f.col(node);
+    m_rhs.col(node) = m_mass[node] * m_v.col(node) + dt * m_f.col(node);
   }
   StepReport report;
-  report.iterations = solve(1.0 + dt * c, dt * dt, dt * m_settings.cgForceFloor_mN,
+  report.iterations = solve(1.0 + dt * c, dt * dt, m_rhs, dt * m_settings.cgForceFloor_mN,
                             dt * m_settings.cgForceTolerance_mN, m_u);
   if (report.iterations >= m_settings.maxCgIterations) report.status = StepStatus::NotConverged;
   m_vPrevious = m_v;
@@ -539,16 +525,15 @@ StepReport LatticeSolver::solveStatic(int maxIterations, double forceTolerance) 
     // Put constrained DOFs on their targets, then measure the free residual force.
     placeConstrained();
     computeForces();
-    m_r = m_free.cwiseProduct(m_f);
-    if (m_r.cwiseAbs().maxCoeff() <= forceTolerance) {
+    if (m_free.cwiseProduct(m_f).cwiseAbs().maxCoeff() <= forceTolerance) {
       m_v.setZero();
       m_vPrevious.setZero();
       return report;
     }
-    m_r = m_f;
+    // The Newton step (M / tau^2 + K) u = f, with u = 0 on the constrained DOFs.
     m_u.setZero();
     report.iterations +=
-        solve(1.0 / (kStaticTau_s * kStaticTau_s), 1.0, 0.1 * forceTolerance, 0.0, m_u);
+        solve(1.0 / (kStaticTau_s * kStaticTau_s), 1.0, m_f, 0.1 * forceTolerance, 0.0, m_u);
     m_x += m_u;
     if (!m_x.allFinite()) return {StepStatus::NonFinite, report.iterations};
   }
@@ -577,11 +562,8 @@ Eigen::Vector3d LatticeSolver::springForceOn(int node) const noexcept {
     const int s = m_nodeSprings[k];
     const int i = m_springI[s];
     const int j = m_springJ[s];
-    const Eigen::Vector3d d = m_x.col(j) - m_x.col(i);
-    const double length = d.norm();
-    if (!(length > 0.0)) continue;
     const Eigen::Vector3d force =
-        (springTension(m_law, m_stiffness[s], m_restLength[s], length) / length) * d;
+        springForce(m_law, m_stiffness[s], m_restLength[s], m_x.col(j) - m_x.col(i));
     total += i == node ? force : Eigen::Vector3d(-force);
   }
   return total;
@@ -591,11 +573,8 @@ void LatticeSolver::springForces(Eigen::Matrix3Xd& out) const noexcept {
   out.setZero(3, nodeCount());
   const int springs = static_cast<int>(m_springI.size());
   for (int s = 0; s < springs; ++s) {
-    const Eigen::Vector3d d = m_x.col(m_springJ[s]) - m_x.col(m_springI[s]);
-    const double length = d.norm();
-    if (!(length > 0.0)) continue;
-    const Eigen::Vector3d force =
-        (springTension(m_law, m_stiffness[s], m_restLength[s], length) / length) * d;
+    const Eigen::Vector3d force = springForce(m_law, m_stiffness[s], m_restLength[s],
+                                              m_x.col(m_springJ[s]) - m_x.col(m_springI[s]));
     out.col(m_springI[s]) += force;
     out.col(m_springJ[s]) -= force;
   }

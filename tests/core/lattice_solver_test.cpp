@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <Eigen/Dense>
 #include <cstring>
 #include <random>
 
@@ -207,6 +208,130 @@ TEST(SpringLattice, ALatticeThatNeverComesToRestIsDroppedAfterThreeSeconds) {
   }
   EXPECT_EQ(ticks, 3000);
   EXPECT_GT(lateSpeed, 1.0);  // [mm/s]: it was still ringing
+}
+
+// The dense stiffness K (3N x 3N) and spring forces F (3N) of a lattice at positions x,
+// written out from the spring laws: per spring, d = x_j - x_i, l = |d|, n = d / l, tension f
+// (Hooke k (l - l0), logarithmic k l0 ln(l / l0)), ka = df/dl, kt = max(0, f) / l, and the
+// block B = kt I + (ka - kt) n n^T on the relative motion.
+struct DenseSystem {
+  Eigen::MatrixXd stiffness;
+  Eigen::VectorXd forces;
+};
+DenseSystem denseSystem(const Lattice& lattice, const Eigen::Matrix3Xd& x) {
+  const int dofs = 3 * lattice.nodeCount();
+  DenseSystem out{Eigen::MatrixXd::Zero(dofs, dofs), Eigen::VectorXd::Zero(dofs)};
+  for (const Spring& s : lattice.springs) {
+    const Eigen::Vector3d d = x.col(s.j) - x.col(s.i);
+    const double l = d.norm(), k = s.stiffness, l0 = s.restLength;
+    const Eigen::Vector3d n = d / l;
+    const bool hooke = lattice.springLaw == SpringLaw::Hooke;
+    const double f = hooke ? k * (l - l0) : k * l0 * std::log(l / l0);
+    const double ka = hooke ? k : k * l0 / l;
+    const double kt = std::max(0.0, f) / l;
+    const Eigen::Matrix3d block = kt * Eigen::Matrix3d::Identity() + (ka - kt) * n * n.transpose();
+    out.stiffness.block<3, 3>(3 * s.i, 3 * s.i) += block;
+    out.stiffness.block<3, 3>(3 * s.j, 3 * s.j) += block;
+    out.stiffness.block<3, 3>(3 * s.i, 3 * s.j) -= block;
+    out.stiffness.block<3, 3>(3 * s.j, 3 * s.i) -= block;
+    out.forces.segment<3>(3 * s.i) += f * n;
+    out.forces.segment<3>(3 * s.j) -= f * n;
+  }
+  return out;
+}
+
+// Solves (a M + b K) u = rhs densely by LDLT on the free DOFs (those of nodes not fixed),
+// with u = uFixed on the fixed ones.
+Eigen::VectorXd denseSolve(const Lattice& lattice, const Eigen::MatrixXd& stiffness, double a,
+                           double b, const Eigen::VectorXd& rhs, const Eigen::VectorXd& uFixed) {
+  const int dofs = 3 * lattice.nodeCount();
+  Eigen::MatrixXd system = b * stiffness;
+  for (int dof = 0; dof < dofs; ++dof) system(dof, dof) += a * lattice.nodeMass[dof / 3];
+  std::vector<int> free, fixed;
+  for (int dof = 0; dof < dofs; ++dof) (lattice.fixed[dof / 3] ? fixed : free).push_back(dof);
+  const Eigen::VectorXd uc = uFixed(fixed);
+  const Eigen::VectorXd freeRhs = rhs(free) - system(free, fixed) * uc;
+  const Eigen::MatrixXd freeSystem = system(free, free);
+  const Eigen::LDLT<Eigen::MatrixXd> ldlt(freeSystem);
+  const Eigen::VectorXd solved = ldlt.solve(freeRhs);
+  Eigen::VectorXd u = uFixed;
+  u(free) = solved;
+  return u;
+}
+
+SolverSettings tightCg() {
+  SolverSettings s;
+  s.cgTolerance = 1e-13;
+  s.cgForceFloor_mN = 0.0;
+  s.cgForceTolerance_mN = 0.0;
+  s.maxCgIterations = 1000;
+  return s;
+}
+
+Eigen::Matrix3Xd jittered(const Lattice& lattice, double amplitude, bool fixedToo) {
+  std::mt19937 random(11);
+  std::uniform_real_distribution<double> jitter(-amplitude, amplitude);
+  Eigen::Matrix3Xd x = lattice.restPositions;
+  for (int node = 0; node < lattice.nodeCount(); ++node) {
+    if (lattice.fixed[node] && !fixedToo) continue;
+    for (int axis = 0; axis < 3; ++axis) x(axis, node) += jitter(random);
+  }
+  return x;
+}
+
+TEST(LatticeSolver, ImplicitStepMatchesADenseLdltSolve) {
+  // A 3^3 block of 10 mm cells (64 nodes, bottom fixed), every node moved up to 1.5 mm
+  // (springs stretched by up to ~30%, past stretchLog's series for the logarithmic law) and
+  // at rest: one backward Euler step solves
+  //   (M (1 + dt c) + dt^2 K) v' = M v + dt f,  v' = (rest - x) / dt on the fixed nodes,
+  // which CG at a 1e-13 relative residual must match to 1e-9 of |v'|.
+  for (const SpringLaw law : {SpringLaw::Hooke, SpringLaw::Logarithmic}) {
+    Lattice lattice = test::makeBlock(3, 10.0, 5.0);
+    lattice.springLaw = law;
+    const SolverSettings settings = tightCg();
+    LatticeSolver solver(lattice, settings);
+    const Eigen::Matrix3Xd x = jittered(lattice, 1.5, true);
+    solver.setPositions(x);
+    const DenseSystem dense = denseSystem(lattice, x);
+    const double dt = settings.timeStep_s, c = settings.damping_per_s;
+    const Eigen::Matrix3Xd prescribed = (lattice.restPositions - x) / dt;
+    const Eigen::VectorXd expected =
+        denseSolve(lattice, dense.stiffness, 1.0 + dt * c, dt * dt, dt * dense.forces,
+                   Eigen::Map<const Eigen::VectorXd>(prescribed.data(), prescribed.size()));
+    const StepReport report = solver.step();
+    ASSERT_EQ(report.status, StepStatus::Ok);
+    EXPECT_GT(report.iterations, 5);
+    const Eigen::Map<const Eigen::VectorXd> v(solver.velocities().data(),
+                                              solver.velocities().size());
+    EXPECT_GT(expected.norm(), 1e3);  // [mm/s]: the fixed nodes jump back, the rest follow
+    EXPECT_LT((v - expected).norm(), 1e-9 * expected.norm())
+        << "law " << static_cast<int>(law) << ", " << report.iterations << " iterations";
+  }
+}
+
+TEST(LatticeSolver, StaticNewtonStepMatchesADenseLdltSolve) {
+  // The static solve's Newton step (M / tau^2 + K) u = f, tau = 10 s, with u = 0 on the
+  // fixed nodes, from the same block with its free nodes moved up to 1.5 mm: one iteration
+  // of solveStatic moves the free nodes by u, to 1e-8 of |u|.
+  for (const SpringLaw law : {SpringLaw::Hooke, SpringLaw::Logarithmic}) {
+    Lattice lattice = test::makeBlock(3, 10.0, 5.0);
+    lattice.springLaw = law;
+    LatticeSolver solver(lattice, tightCg());
+    const Eigen::Matrix3Xd x = jittered(lattice, 1.5, false);
+    solver.setPositions(x);
+    const DenseSystem dense = denseSystem(lattice, x);
+    const Eigen::VectorXd expected =
+        denseSolve(lattice, dense.stiffness, 1.0 / (10.0 * 10.0), 1.0, dense.forces,
+                   Eigen::VectorXd::Zero(3 * lattice.nodeCount()));
+    const StepReport report = solver.solveStatic(1, 1e-12);
+    EXPECT_EQ(report.status, StepStatus::NotConverged);  // one Newton step of several
+    EXPECT_GT(report.iterations, 5);
+    const Eigen::Matrix3Xd moved = solver.positions() - x;
+    const Eigen::Map<const Eigen::VectorXd> u(moved.data(), moved.size());
+    EXPECT_GT(expected.norm(), 1.0);  // [mm]
+    EXPECT_LT((u - expected).norm(), 1e-8 * expected.norm())
+        << "law " << static_cast<int>(law) << ", " << report.iterations << " iterations";
+  }
 }
 
 TEST(SpringLattice, PlasticReleaseKeepsTheDeformation) {

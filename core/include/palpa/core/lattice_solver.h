@@ -28,7 +28,7 @@ enum class Integrator {
 // after the prescribed motion of constrained nodes is moved to it.
 struct SolverSettings {
   Integrator integrator = Integrator::ImplicitEuler;
-  double timeStep_s = 1e-3;
+  double timeStep_s = 1e-3;     // a servo loop sets it to its period
   double damping_per_s = 20.0;  // mass-proportional damping c: force -c m v
   int maxCgIterations = 200;
   double cgTolerance = 1e-4;  // relative residual; see the note below
@@ -128,14 +128,16 @@ class LatticeSolver {
   void applyStiffness(Eigen::Matrix3Xd& u, Eigen::Matrix3Xd& y) const noexcept;
   void prolongate(Eigen::Matrix3Xd& a) const noexcept;  // hanging entries from their masters
   void restrict(Eigen::Matrix3Xd& a) const noexcept;    // hanging entries onto their masters
-  // Solves (a M + b K) u = rhs on the free DOFs by PCG. On entry m_r holds rhs and u the
-  // prescribed values on constrained DOFs and a guess on free ones.
+  // Solves (a M + b K) u = rhs on the free DOFs by PCG. rhs is 3 x #nodes (its constrained
+  // entries are ignored); on entry u holds the prescribed values on constrained DOFs and a
+  // guess on free ones. The initial residual is the free part of rhs - (a M + b K) u.
   // `floor` is the residual below which nothing is solved, and `enough` the one below which
-  // one iteration suffices, both in the units of rhs.
-  int solve(double a, double b, double floor, double enough, Eigen::Matrix3Xd& u) noexcept;
-  void placeConstrained() noexcept;
-  void rebuildDiagonal() noexcept;  // m_diagK from the springs, cells, coupling and bonds  //
-                                    // constrained DOFs on their targets, hanging nodes on T x
+  // one iteration suffices, both in the units of rhs. m_r, m_z, m_p, m_q and m_diagInv are its
+  // own scratch.
+  int solve(double a, double b, const Eigen::Matrix3Xd& rhs, double floor, double enough,
+            Eigen::Matrix3Xd& u) noexcept;
+  void placeConstrained() noexcept;  // constrained DOFs on their targets, hanging nodes on T x
+  void rebuildDiagonal() noexcept;   // m_diagK from the springs, cells, coupling and bonds
   StepReport stepImplicit() noexcept;
   StepReport stepSymplectic() noexcept;
 
@@ -179,8 +181,8 @@ class LatticeSolver {
   std::vector<int> m_couplingNodes;
   std::vector<double> m_couplingStiffness;
   Eigen::Matrix3Xd m_anchors;
-  // Scratch, 3 x #nodes.
-  Eigen::Matrix3Xd m_f, m_u, m_r, m_z, m_p, m_q, m_diagInv;
+  // Scratch, 3 x #nodes: the step's right-hand side M v + dt f and solution, and solve()'s.
+  Eigen::Matrix3Xd m_f, m_u, m_rhs, m_r, m_z, m_p, m_q, m_diagInv;
   Eigen::Matrix3Xd m_diagRest;  // 3 x #nodes diagonal of the springs' K at rest [mN/mm]
   Eigen::Matrix3Xd m_diagK;     // the same plus the coupling: the preconditioner's K part
 };
