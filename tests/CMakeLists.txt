@@ -26,6 +26,7 @@ palpa_test(palpa_core_tests
   core/lattice_test.cpp
   core/calibration_test.cpp
   core/lattice_solver_test.cpp
+  core/node_tangents_test.cpp
   core/grasp_test.cpp
   core/solver_stability_test.cpp
   core/hermite_test.cpp

@@ -8,14 +8,21 @@ NodeTangents::NodeTangents(const Lattice& lattice)
       m_cellSize(lattice.grid.cellSize) {
   const int nodes = lattice.nodeCount();
   for (int axis = 0; axis < 3; ++axis) {
-    m_plus[axis].resize(nodes);
-    m_minus[axis].resize(nodes);
-    for (int node = 0; node < nodes; ++node) {
-      const Eigen::Vector3i step = Eigen::Vector3i::Unit(axis);
-      m_plus[axis][node] = lattice.nodeAt(lattice.nodeGrid[node] + step);
-      m_minus[axis][node] = lattice.nodeAt(lattice.nodeGrid[node] - step);
-    }
+    m_plus[axis].assign(nodes, -1);
+    m_minus[axis].assign(nodes, -1);
     m_tangents[axis].resize(3, nodes);
+  }
+  // Connected along an axis: joined by a level-0 cell edge, a spring one grid step long. A
+  // node one step away with no spring to it belongs to another cell across an empty one.
+  for (const Spring& spring : lattice.springs) {
+    const Eigen::Vector3i step = lattice.nodeGrid[spring.j] - lattice.nodeGrid[spring.i];
+    if (step.cwiseAbs().sum() != 1) continue;
+    int axis = 0;
+    while (step[axis] == 0) ++axis;
+    const int low = step[axis] > 0 ? spring.i : spring.j;
+    const int high = step[axis] > 0 ? spring.j : spring.i;
+    m_plus[axis][low] = high;
+    m_minus[axis][high] = low;
   }
   update(lattice.restPositions, Eigen::Quaterniond::Identity());
 }
@@ -46,7 +53,8 @@ void NodeTangents::update(const Eigen::Matrix3Xd& x, const Eigen::Quaterniond& f
       } else if (minus >= 0) {
         out.col(node) = x.col(node) - x.col(minus);
       } else {
-        out.col(node) = rest;  // unreachable: every node has a cell, so a neighbour per axis
+        // A node of coarser cells only: those cells take their own edges as tangents.
+        out.col(node) = rest;
       }
     }
   }

@@ -27,7 +27,8 @@ class NodeTangents {
   const Eigen::Matrix3Xd& along(int axis) const noexcept { return m_tangents[axis]; }
 
  private:
-  std::array<std::vector<int>, 3> m_plus, m_minus;  // neighbour node per axis, -1 if none
+  // The node joined by a cell edge per axis, -1 if none.
+  std::array<std::vector<int>, 3> m_plus, m_minus;
   std::vector<std::uint8_t> m_fixed;
   int m_operationNode = -1;
   double m_cellSize = 0.0;
