@@ -34,11 +34,14 @@ int maxNodes(const core::GraspSettings& g, const core::MeshBvh& bvh) {
   return core::maxLatticeNodes(g, bvh.mesh().bounds());
 }
 
-// The probe's wall at no more than 60% of what the device can render stably.
-ToolSettings fitToDevice(ToolSettings tools, const DeviceInfo& info) {
+// The probe's wall at no more than 60% of what the device can render stably, and the grasp's
+// solver stepping by the loop's period, so that simulated time runs at the loop's rate
+// whatever time step the grasp settings held.
+ToolSettings fitToLoop(ToolSettings tools, const DeviceInfo& info, double period_s) {
   if (info.maxStiffness_mNpmm > 0.0) {
     tools.wallStiffness_mNpmm = std::min(tools.wallStiffness_mNpmm, 0.6 * info.maxStiffness_mNpmm);
   }
+  tools.grasp.solver.timeStep_s = period_s;
   return tools;
 }
 
@@ -61,7 +64,7 @@ ServoLoop::ServoLoop(Device& device, const core::MeshBvh& bvh, const ToolSetting
                      const ServoSettings& settings)
     : m_device(device),
       m_settings(checked(settings)),
-      m_tools(bvh, fitToDevice(tools, device.info())),
+      m_tools(bvh, fitToLoop(tools, device.info(), m_settings.period_s)),
       m_safety(placedLimits(device.info(), settings.deviceOrigin_mm)),
       m_samples(settings.ringCapacity) {
   for (int i = 0; i < 3; ++i) {

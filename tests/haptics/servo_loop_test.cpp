@@ -209,6 +209,27 @@ TEST(ServoLoop, GraspStartRampsTheForceIn) {
   EXPECT_GE(rendered, 0.2 * simulated);
 }
 
+TEST(ServoLoop, TheGraspStepsByTheLoopsPeriod) {
+  // A 500 Hz loop with the tools' solver left at its 1 ms default: each tick is 2 ms of real
+  // time, so each lattice step must be 2 ms of simulated time too, or the tissue would move
+  // at half speed.
+  SphereScene scene;
+  ServoSettings settings;
+  settings.period_s = 2e-3;
+  ToolSettings t = tools(false);
+  ASSERT_EQ(t.grasp.solver.timeStep_s, 1e-3);
+  test::ManualDevice device(phantomPremium15_6Dof());
+  ServoLoop loop(device, scene.bvh, t, settings);
+  device.at(Eigen::Vector3d(0, 0, 46), false);
+  loop.tick();
+  device.at(Eigen::Vector3d(0, 0, 46), true);
+  loop.tick();
+  ASSERT_EQ(loop.tools().state(), ToolState::Grasping);
+  ASSERT_NE(loop.tools().grasp(), nullptr);
+  EXPECT_EQ(loop.tools().grasp()->solver().settings().timeStep_s, 2e-3);
+  EXPECT_EQ(loop.tools().grasp()->settings().solver.timeStep_s, 2e-3);
+}
+
 std::vector<ServoSample> record(Device& device, const core::MeshBvh& bvh, int ticks,
                                 ServoSettings settings = {}) {
   settings.ringCapacity = static_cast<std::size_t>(ticks);

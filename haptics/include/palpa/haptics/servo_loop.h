@@ -49,7 +49,8 @@ struct ServoStats {
 class ServoLoop {
  public:
   // Throws std::invalid_argument for a period outside 10 us .. 1 s. The probe's wall
-  // stiffness is capped at 60% of the device's maximum stiffness.
+  // stiffness is capped at 60% of the device's maximum stiffness, and the grasps' solver
+  // steps by period_s (the tools' own solver time step is overridden).
   ServoLoop(Device& device, const core::MeshBvh& bvh, const ToolSettings& tools,
             const ServoSettings& settings = {});
   ~ServoLoop();
