@@ -102,15 +102,15 @@ core::GraspSettings graspSettings(const SimulateOptions& o, const organs::OrganE
   organs::applyMaterial(entry, g, o.model);
   auto given = [&](const char* flag) { return cmd.get_option(flag)->count() > 0; };
   if (given("--grip")) g.grip = o.grasp.grip;
-  if (given("--boundary")) g.boundary = o.grasp.boundary;
-  if (given("--springs")) g.springLaw = o.grasp.springLaw;
+  if (given("--boundary")) g.lattice.boundary = o.grasp.lattice.boundary;
+  if (given("--springs")) g.lattice.springLaw = o.grasp.lattice.springLaw;
   if (given("--E")) g.youngsModulus_kPa = o.grasp.youngsModulus_kPa;
-  if (given("--density")) g.density_kgpmm3 = o.grasp.density_kgpmm3;
+  if (given("--density")) g.lattice.density_kgpmm3 = o.grasp.lattice.density_kgpmm3;
   if (given("--damping")) g.solver.damping_per_s = o.grasp.solver.damping_per_s;
   if (given("--r0")) g.r0_mm = o.grasp.r0_mm;
   if (given("--alpha")) g.alpha = o.grasp.alpha;
-  if (given("--cell-size")) g.cellSize_mm = o.grasp.cellSize_mm;
-  if (given("--cells")) g.cells = o.grasp.cells;
+  if (given("--cell-size")) g.lattice.cellSize_mm = o.grasp.lattice.cellSize_mm;
+  if (given("--cells")) g.lattice.cells = o.grasp.lattice.cells;
   if (given("--nu")) g.poissonRatio = o.grasp.poissonRatio;
   if (o.supportBelow_mm) g.support = {true, *o.supportBelow_mm};
   g.solver.integrator = o.integrator == "symplectic" ? core::Integrator::SymplecticEuler
@@ -170,7 +170,7 @@ int runSimulate(SimulateOptions o, const CLI::App& cmd) {
                 organ.entry.name.c_str(), mesh.triangleCount(),
                 organs::describeRepair(organ.mesh.repair).c_str(), o.grasp.youngsModulus_kPa,
                 o.grasp.calibration == core::Calibration::Lattice ? "lattice" : "paper",
-                o.grasp.cells, o.grasp.cellSize_mm);
+                o.grasp.lattice.cells, o.grasp.lattice.cellSize_mm);
   }
   for (long k = 0; k <= steps; ++k) {
     const double t = trajectory.startTime() + static_cast<double>(k) * dt;
@@ -294,12 +294,12 @@ int runSimulate(SimulateOptions o, const CLI::App& cmd) {
                                 {{"name", organ.entry.name},
                                  {"from_catalog", organ.fromCatalog},
                                  {"E_kPa", o.grasp.youngsModulus_kPa},
-                                 {"density_kg_m3", o.grasp.density_kgpmm3 * 1e9},
+                                 {"density_kg_m3", o.grasp.lattice.density_kgpmm3 * 1e9},
                                  {"damping_per_s", o.grasp.solver.damping_per_s},
                                  {"r0_mm", o.grasp.r0_mm},
                                  {"alpha", o.grasp.alpha},
-                                 {"cell_size_mm", o.grasp.cellSize_mm},
-                                 {"region_cells", o.grasp.cells},
+                                 {"cell_size_mm", o.grasp.lattice.cellSize_mm},
+                                 {"region_cells", o.grasp.lattice.cells},
                                  {"source", organ.entry.source}}},
                                {"mesh",
                                 {{"reader", organ.mesh.reader},
@@ -343,10 +343,10 @@ Action addSimulateCommand(CLI::App& app) {
   cmd->add_option("--script", o->script,
                   "JSON keyframes: grasp_at_mm, move_mm, twist_deg, hold_s, release")
       ->excludes(csv);
-  cmd->add_option("--cell-size", o->grasp.cellSize_mm, "lattice cell edge L [mm]")
+  cmd->add_option("--cell-size", o->grasp.lattice.cellSize_mm, "lattice cell edge L [mm]")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
-  cmd->add_option("--cells", o->grasp.cells, "n, for an n x n x n region")
+  cmd->add_option("--cells", o->grasp.lattice.cells, "n, for an n x n x n region")
       ->capture_default_str()
       ->check(CLI::Range(2, 64));
   cmd->add_option("--E", o->grasp.youngsModulus_kPa, "Young's modulus [kPa]")
@@ -358,7 +358,7 @@ Action addSimulateCommand(CLI::App& app) {
   cmd->add_option("--alpha", o->grasp.alpha, "coupling constant alpha [kg/(s^2 mm^3)]")
       ->capture_default_str()
       ->check(CLI::NonNegativeNumber);
-  cmd->add_option("--density", o->grasp.density_kgpmm3, "tissue density [kg/mm^3]")
+  cmd->add_option("--density", o->grasp.lattice.density_kgpmm3, "tissue density [kg/mm^3]")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
   cmd->add_option("--damping", o->grasp.solver.damping_per_s, "mass damping [1/s]")
@@ -373,7 +373,7 @@ Action addSimulateCommand(CLI::App& app) {
                                                    {"paper", core::Calibration::Paper}},
           CLI::ignore_case))
       ->default_str("lattice");
-  cmd->add_option("--selection", o->grasp.selection, "how the surface region is chosen")
+  cmd->add_option("--selection", o->grasp.lattice.selection, "how the surface region is chosen")
       ->transform(CLI::CheckedTransformer(
           std::map<std::string, core::SelectionMode>{{"walk", core::SelectionMode::Walk},
                                                      {"distance", core::SelectionMode::Distance}},
@@ -400,13 +400,14 @@ Action addSimulateCommand(CLI::App& app) {
                   "the jaws' footprint: the surface within this of the grasp point [mm]")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
-  cmd->add_option("--boundary", o->grasp.boundary, "what holds the lattice at the region's edge")
+  cmd->add_option("--boundary", o->grasp.lattice.boundary,
+                  "what holds the lattice at the region's edge")
       ->transform(CLI::CheckedTransformer(
           std::map<std::string, core::RegionBoundary>{{"graded", core::RegionBoundary::Graded},
                                                       {"fixed", core::RegionBoundary::Fixed}},
           CLI::ignore_case))
       ->default_str("from --model");
-  cmd->add_option("--springs", o->grasp.springLaw, "the springs' force law")
+  cmd->add_option("--springs", o->grasp.lattice.springLaw, "the springs' force law")
       ->transform(CLI::CheckedTransformer(
           std::map<std::string, core::SpringLaw>{{"hooke", core::SpringLaw::Hooke},
                                                  {"log", core::SpringLaw::Logarithmic}},

@@ -70,8 +70,8 @@ struct SphereScene {
 
   static core::GraspSettings settingsFor(double cellSize, double E) {
     core::GraspSettings s;
-    s.cellSize_mm = cellSize;
-    s.cells = static_cast<int>(std::lround(kRegion_mm / cellSize));
+    s.lattice.cellSize_mm = cellSize;
+    s.lattice.cells = static_cast<int>(std::lround(kRegion_mm / cellSize));
     s.youngsModulus_kPa = E;
     s.r0_mm = kReach_mm;
     return s;
@@ -378,8 +378,8 @@ nlohmann::json meshSizeIndependence(const BenchOptions& /*options*/) {
   };
   auto run = [&](double cellSize, int cells) {
     core::GraspSettings settings;
-    settings.cellSize_mm = cellSize;
-    settings.cells = cells;
+    settings.lattice.cellSize_mm = cellSize;
+    settings.lattice.cells = cells;
     settings.r0_mm = kReach_mm;
     core::Grasp grasp(bvh, settings);
     core::Pose tip;

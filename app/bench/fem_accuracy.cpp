@@ -295,9 +295,9 @@ json femAccuracy(const BenchOptions& options) {
     for (const double factor : {1.0, 0.5}) {
       if (options.quick && factor != 1.0) continue;
       core::GraspSettings s = correctedSettings(r.base, jaw, nu, r.below_mm);
-      s.cellSize_mm = r.base.cellSize_mm * factor;
+      s.lattice.cellSize_mm = r.base.lattice.cellSize_mm * factor;
       const Measured m = settleCase(r.bvh, s, r.tip, r.load);
-      corrected.push_back({{"cell_size_mm", s.cellSize_mm},
+      corrected.push_back({{"cell_size_mm", s.lattice.cellSize_mm},
                            {"region_cell_mm", core::regionCellSize(s)},
                            {"stiffness", m.stiffness},
                            {"error", m.stiffness / fem - 1.0},
@@ -367,7 +367,7 @@ json femSpeedVsError(const BenchOptions& options) {
         core::GraspSettings s = std::string(configuration) == "paper"
                                     ? r.base
                                     : correctedSettings(r.base, jaw_mm, nu, r.below_mm);
-        s.cellSize_mm = r.base.cellSize_mm * factor;
+        s.lattice.cellSize_mm = r.base.lattice.cellSize_mm * factor;
         const Measured m = settleCase(r.bvh, s, r.tip, r.load);
         const StepTimes t = timeSteps(r.bvh, s, r.tip, r.load, steps);
         points.push_back({{"scene", w.scene},
@@ -375,7 +375,7 @@ json femSpeedVsError(const BenchOptions& options) {
                           {"load", r.load.kind},
                           {"nu", nu},
                           {"configuration", configuration},
-                          {"cell_size_mm", s.cellSize_mm},
+                          {"cell_size_mm", s.lattice.cellSize_mm},
                           {"cell_factor", factor},  // of the catalog's
                           {"region_cell_mm", core::regionCellSize(s)},
                           {"nodes", m.nodes},

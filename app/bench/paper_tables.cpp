@@ -262,8 +262,8 @@ nlohmann::json paperTables(const BenchOptions& options) {
     const double total_us = methodStep_us + surface_us;
 
     GraspSettings settings;
-    settings.cells = n;
-    settings.cellSize_mm = buildRegion_mm / n;
+    settings.lattice.cells = n;
+    settings.lattice.cellSize_mm = buildRegion_mm / n;
     std::vector<double> builds_ms;
     // One cold start first (allocator, caches), then the timed ones.
     for (int rep = -1; rep < timing.repetitions; ++rep) {
@@ -395,7 +395,7 @@ OrganScene organScene() {
 
 // What holds a model of the organ in place.
 std::string heldBy(const GraspSettings& settings, BuildStatus status) {
-  if (settings.boundary == RegionBoundary::Graded && settings.support.below) {
+  if (settings.lattice.boundary == RegionBoundary::Graded && settings.support.below) {
     char text[64];
     std::snprintf(text, sizeof text, "support glued (z <= %.1f mm)", settings.support.z_mm);
     return text;
@@ -475,19 +475,19 @@ nlohmann::json localVsWhole(const BenchOptions& options) {
 
   // The whole organ: a region centred on the same operation point (so on the same grid) wide
   // enough to hold every vertex, a cell to spare on each side, at the entry's cell size.
-  const double L = scene.settings.cellSize_mm;
+  const double L = scene.settings.lattice.cellSize_mm;
   const double reach_mm = (p.colwise() - p.col(top)).cwiseAbs().maxCoeff();
   GraspSettings whole = scene.settings;
-  whole.cells = 2 * (static_cast<int>(std::ceil(reach_mm / L)) + 1);
+  whole.lattice.cells = 2 * (static_cast<int>(std::ceil(reach_mm / L)) + 1);
 
   // That lattice cuts no face of the organ, so the builder anchors its far side, and a pull
   // mostly swings the organ about the anchor. The force's reference is the whole organ held as
   // the scene holds it: the same cells, as one graded level widened to hold the organ (so no
   // region faces), glued by the catalog's support.
   GraspSettings held = whole;
-  held.boundary = RegionBoundary::Graded;
-  held.maxLevels = 1;
-  held.gradedCells = 4 * ((whole.cells + 3) / 4);
+  held.lattice.boundary = RegionBoundary::Graded;
+  held.lattice.maxLevels = 1;
+  held.gradedCells = 4 * ((whole.lattice.cells + 3) / 4);
 
   Json local = measureGrasp(bvh, scene.mesh, scene.settings, tip, timing);
   Json all = measureGrasp(bvh, scene.mesh, whole, tip, timing);

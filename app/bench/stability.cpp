@@ -291,8 +291,8 @@ CaseResult notStarted(std::string name, const Scene& scene, std::string criterio
 core::GraspSettings liver(double youngsModulus_kPa = 5.0) {
   core::GraspSettings s;  // 4^3 cells of 10 mm, r0 = 15 mm, as tests/core/grasp_scenes.h
   s.youngsModulus_kPa = youngsModulus_kPa;
-  s.cells = 4;
-  s.cellSize_mm = 10.0;
+  s.lattice.cells = 4;
+  s.lattice.cellSize_mm = 10.0;
   s.r0_mm = 15.0;
   return s;
 }
@@ -383,7 +383,7 @@ CaseResult thinPlate(const BenchOptions& options) {
                                graspStatusName(walk.start.status) + ", build " +
                                buildStatusName(walk.start.build.status) + "; then distance: ";
   core::GraspSettings settings = liver();
-  settings.selection = core::SelectionMode::Distance;
+  settings.lattice.selection = core::SelectionMode::Distance;
   Scene distance(plate, settings, at({0, 0, 2.5}), true);
   CaseResult result = distance.start.status == core::GraspStatus::Started
                           ? runGrasp(

@@ -26,36 +26,34 @@ Grasp::Grasp(const MeshBvh& bvh, const GraspSettings& settings)
 
 LatticeParams latticeParams(const GraspSettings& s) {
   LatticeParams params;
+  static_cast<LatticeSettings&>(params) = s.lattice;
+  const bool graded = s.lattice.boundary == RegionBoundary::Graded;
   params.cellSize_mm = regionCellSize(s);
-  params.boundary = s.boundary;
-  const bool graded = s.boundary == RegionBoundary::Graded;
-  params.cells = graded ? s.gradedCells : s.cells;
-  params.selection = s.selection;
-  params.density_kgpmm3 = s.density_kgpmm3;
-  params.maxLevels = s.maxLevels;
-  params.maxCellSize_mm = s.maxCellSize_mm > 0.0 ? s.maxCellSize_mm : s.cellSize_mm;
+  params.cells = graded ? s.gradedCells : s.lattice.cells;
+  // Against the cell size given, before a jaw's refinement of level 0.
+  params.maxCellSize_mm =
+      s.lattice.maxCellSize_mm > 0.0 ? s.lattice.maxCellSize_mm : s.lattice.cellSize_mm;
   params.supported = s.support.below && graded;
   const LatticeMaterial material = latticeMaterialFor(
       s.youngsModulus_kPa, s.poissonRatio, params.cellSize_mm, s.calibration, s.springMix);
   params.springConstant_mNpmm = material.springConstant_mNpmm;
   params.volumeModulus_kPa = material.volumeModulus_kPa;
   params.bodyWeight = material.bodyWeight;
-  params.springLaw = s.springLaw;
   return params;
 }
 
 void applyModel(GraspModel model, double poissonRatio, GraspSettings& s) {
   const bool tissue = model == GraspModel::Tissue;
   s.grip = tissue ? GripMode::Jaw : GripMode::Coupling;
-  s.boundary = tissue ? RegionBoundary::Graded : RegionBoundary::Fixed;
-  s.springLaw = tissue ? SpringLaw::Logarithmic : SpringLaw::Hooke;
+  s.lattice.boundary = tissue ? RegionBoundary::Graded : RegionBoundary::Fixed;
+  s.lattice.springLaw = tissue ? SpringLaw::Logarithmic : SpringLaw::Hooke;
   s.springMix = tissue ? SpringMix::Isotropic : SpringMix::Equal;
   s.poissonRatio = tissue ? poissonRatio : 5.0 / 19.0;
 }
 
 double regionCellSize(const GraspSettings& s) {
-  double size = s.cellSize_mm;
-  if (s.grip == GripMode::Jaw && s.boundary == RegionBoundary::Graded) {
+  double size = s.lattice.cellSize_mm;
+  if (s.grip == GripMode::Jaw && s.lattice.boundary == RegionBoundary::Graded) {
     while (size > s.jawCellFraction * s.jawRadius_mm * (1.0 + 1e-9)) size *= 0.5;
   }
   return size;
@@ -93,7 +91,7 @@ GraspStart Grasp::begin(const Pose& tip) {
   auto perArea = [this, gamma, E](int cell) { return gamma * E / m_lattice.cellSize(cell); };
   const TriangleMesh& mesh = m_bvh->mesh();
   // The support holds a graded lattice; the paper's holds itself at the region's faces.
-  if (m_settings.support.below && m_settings.boundary == RegionBoundary::Graded) {
+  if (m_settings.support.below && m_settings.lattice.boundary == RegionBoundary::Graded) {
     const double z = m_settings.support.z_mm;
     Eigen::AlignedBox3d bounds = mesh.bounds();
     bounds.max().z() = std::min(bounds.max().z(), z);

@@ -263,6 +263,15 @@ std::vector<RegionGrid> gradedGrids(const Eigen::Vector3d& operationPoint, doubl
   return grids;
 }
 
+namespace {
+
+// The coarsest cells a graded lattice may have [mm].
+double coarsestCellSize(const LatticeSettings& settings) {
+  return settings.maxCellSize_mm > 0.0 ? settings.maxCellSize_mm : settings.cellSize_mm;
+}
+
+}  // namespace
+
 int maxLatticeNodes(const LatticeParams& params, const Eigen::AlignedBox3d& bounds) {
   if (params.boundary == RegionBoundary::Fixed) {
     const int side = params.cells + 1;
@@ -274,7 +283,7 @@ int maxLatticeNodes(const LatticeParams& params, const Eigen::AlignedBox3d& boun
   const int n = std::max(4, (params.cells + 3) / 4 * 4);
   const int levels = std::max(1, params.maxLevels);
   double coarsest = params.cellSize_mm;
-  for (int level = 1; level < levels && 2.0 * coarsest <= params.maxCellSize_mm * (1.0 + 1e-9);
+  for (int level = 1; level < levels && 2.0 * coarsest <= coarsestCellSize(params) * (1.0 + 1e-9);
        ++level) {
     coarsest *= 2.0;
   }
@@ -293,7 +302,7 @@ BuildReport buildLattice(const MeshBvh& bvh, const Eigen::Vector3d& operationPoi
   const bool graded = params.boundary == RegionBoundary::Graded;
   const std::vector<RegionGrid> grids =
       graded ? gradedGrids(operationPoint, params.cellSize_mm, params.cells, params.maxLevels,
-                           bvh.mesh().bounds(), params.maxCellSize_mm)
+                           bvh.mesh().bounds(), coarsestCellSize(params))
              : std::vector<RegionGrid>{
                    makeRegionGrid(operationPoint, params.cellSize_mm, params.cells)};
   const int levelCount = static_cast<int>(grids.size());

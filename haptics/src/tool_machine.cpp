@@ -21,10 +21,11 @@ ToolMachine::ToolMachine(const core::MeshBvh& bvh, const ToolSettings& settings)
       m_vertexNormals(core::angleWeightedNormals(bvh.mesh())),
       m_maxDepth_mm(settings.probeMaxDepth_mm > 0.0
                         ? settings.probeMaxDepth_mm
-                        : 0.25 * settings.grasp.cells * settings.grasp.cellSize_mm),
+                        : 0.25 * settings.grasp.lattice.cells * settings.grasp.lattice.cellSize_mm),
       m_probeStiffness(settings.probeStiffness_mNpmm > 0.0
                            ? settings.probeStiffness_mNpmm
-                           : 4.0 * settings.grasp.youngsModulus_kPa * settings.grasp.cellSize_mm) {}
+                           : 4.0 * settings.grasp.youngsModulus_kPa *
+                                 settings.grasp.lattice.cellSize_mm) {}
 
 ToolMachine::~ToolMachine() {
   drop();

@@ -295,13 +295,13 @@ LoadedMesh loadEntryMesh(const OrganEntry& entry, double builtInResolution,
 
 void applyMaterial(const OrganEntry& entry, core::GraspSettings& settings, core::GraspModel model) {
   settings.youngsModulus_kPa = entry.youngsModulus_kPa;
-  settings.density_kgpmm3 = entry.density_kgpm3 * 1e-9;  // 1 m^3 = 1e9 mm^3
+  settings.lattice.density_kgpmm3 = entry.density_kgpm3 * 1e-9;  // 1 m^3 = 1e9 mm^3
   settings.solver.damping_per_s = entry.damping_per_s;
   settings.r0_mm = entry.r0_mm;
   settings.alpha = entry.alpha;
-  settings.cellSize_mm = entry.cellSize_mm;
-  settings.maxCellSize_mm = entry.farCellSize_mm.value_or(0.0);
-  settings.cells = entry.regionCells;
+  settings.lattice.cellSize_mm = entry.cellSize_mm;
+  settings.lattice.maxCellSize_mm = entry.farCellSize_mm.value_or(0.0);
+  settings.lattice.cells = entry.regionCells;
   core::applyModel(model, entry.poissonRatio.value_or(core::kTissuePoissonRatio), settings);
   if (entry.supportBelow_mm) settings.support = {true, *entry.supportBelow_mm};
 }

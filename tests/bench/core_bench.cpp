@@ -66,8 +66,8 @@ void BM_GraspStart(benchmark::State& state) {
   static const MeshBvh bvh(sphere);
   const int n = static_cast<int>(state.range(0));
   GraspSettings settings;
-  settings.cells = n;
-  settings.cellSize_mm = static_cast<double>(state.range(1)) / n;
+  settings.lattice.cells = n;
+  settings.lattice.cellSize_mm = static_cast<double>(state.range(1)) / n;
   Pose tip;
   tip.position = Eigen::Vector3d(10.0, 20.0, 45.0).normalized() * 46.0;
   for (auto _ : state) {

@@ -21,8 +21,8 @@ struct CubeTopScene {
   static core::GraspSettings settingsFor(double E, int cells, double cellSize) {
     core::GraspSettings s;
     s.youngsModulus_kPa = E;
-    s.cells = cells;
-    s.cellSize_mm = cellSize;
+    s.lattice.cells = cells;
+    s.lattice.cellSize_mm = cellSize;
     s.r0_mm = 15.0;
     return s;
   }

@@ -84,8 +84,8 @@ TEST(Grasp, TheWholeSphereInsideTheRegionIsAnchoredOnItsFarSide) {
   const TriangleMesh sphere = makeSphere(45.0, 16);
   const MeshBvh bvh(sphere);
   GraspSettings settings;
-  settings.cellSize_mm = 25.0;  // 8 x 25 mm around the top holds the whole sphere
-  settings.cells = 8;
+  settings.lattice.cellSize_mm = 25.0;  // 8 x 25 mm around the top holds the whole sphere
+  settings.lattice.cells = 8;
   Grasp grasp(bvh, settings);
   Pose tip;
   tip.position = Eigen::Vector3d(0, 0, 45.5);

@@ -15,7 +15,7 @@ TEST(SurfaceFollower, FollowsAOneKilohertzProducerWithoutHoldingItUp) {
   const TriangleMesh sphere = makeSphere(45.0, 48);
   const MeshBvh bvh(sphere);
   GraspSettings settings;
-  settings.cells = 6;
+  settings.lattice.cells = 6;
   Grasp grasp(bvh, settings);
   Pose tip;
   tip.position = Eigen::Vector3d(0, 0, 46);

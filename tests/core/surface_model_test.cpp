@@ -32,8 +32,8 @@ struct PullScene {
   // r0 = 0: one and a half cells.
   static GraspSettings settingsFor(double cellSize, int cells, double r0) {
     GraspSettings s;
-    s.cellSize_mm = cellSize;
-    s.cells = cells;
+    s.lattice.cellSize_mm = cellSize;
+    s.lattice.cells = cells;
     s.r0_mm = r0 > 0.0 ? r0 : 1.5 * cellSize;
     return s;
   }

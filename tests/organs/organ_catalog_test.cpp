@@ -108,9 +108,9 @@ TEST(OrganCatalog, MaterialGoesIntoTheGraspInLatticeUnits) {
   core::GraspSettings g;
   applyMaterial(*catalog.find("kidney"), g);
   EXPECT_DOUBLE_EQ(g.youngsModulus_kPa, 5.4);
-  EXPECT_DOUBLE_EQ(g.density_kgpmm3, 1050e-9);  // kg/m^3 -> kg/mm^3
-  EXPECT_DOUBLE_EQ(g.cellSize_mm, 8.0);
-  EXPECT_EQ(g.cells, 4);
+  EXPECT_DOUBLE_EQ(g.lattice.density_kgpmm3, 1050e-9);  // kg/m^3 -> kg/mm^3
+  EXPECT_DOUBLE_EQ(g.lattice.cellSize_mm, 8.0);
+  EXPECT_EQ(g.lattice.cells, 4);
   EXPECT_DOUBLE_EQ(g.r0_mm, 12.0);
 }
 
@@ -191,10 +191,10 @@ TEST_F(OrganCatalogFiles, FarCellSizeIsReadCheckedAndSetsTheCoarsestCells) {
   EXPECT_EQ(organEntryJson(e)["far_cell_size_mm"].get<double>(), 20.0);
   core::GraspSettings g;
   applyMaterial(e, g);
-  EXPECT_DOUBLE_EQ(g.maxCellSize_mm, 20.0);
+  EXPECT_DOUBLE_EQ(g.lattice.maxCellSize_mm, 20.0);
   // Absent: the catalog's cell size (0 asks the grasp for it).
   applyMaterial(readOrganEntry(write("plain.json", entryWith("E_kPa", "6"))), g);
-  EXPECT_DOUBLE_EQ(g.maxCellSize_mm, 0.0);
+  EXPECT_DOUBLE_EQ(g.lattice.maxCellSize_mm, 0.0);
   const OrganCatalog catalog = OrganCatalog::load(kBuiltIn, "");
   EXPECT_DOUBLE_EQ(catalog.find("liver")->farCellSize_mm.value_or(0.0), 20.0);
   EXPECT_FALSE(catalog.find("sphere")->farCellSize_mm);
@@ -211,7 +211,7 @@ TEST(OrganCatalog, TheLiversCoarseFarFieldKeepsItsForce) {
   auto pull = [&](double farCell_mm, int& nodes) {
     core::GraspSettings g;
     applyMaterial(liver, g);
-    g.maxCellSize_mm = farCell_mm;
+    g.lattice.maxCellSize_mm = farCell_mm;
     core::Grasp grasp(bvh, g);
     core::Pose tip;
     tip.position = top;

@@ -27,8 +27,8 @@ struct Result {
 Result pullAtTop(const core::TriangleMesh& mesh, int upAxis, bool subdivide) {
   const core::MeshBvh bvh(mesh);
   core::GraspSettings settings;
-  settings.cellSize_mm = 10.0;
-  settings.cells = 4;
+  settings.lattice.cellSize_mm = 10.0;
+  settings.lattice.cells = 4;
   core::Grasp grasp(bvh, settings);
   Eigen::Vector3d probe = mesh.bounds().center();
   probe[upAxis] = mesh.bounds().max()[upAxis] + 50.0;

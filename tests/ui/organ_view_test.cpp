@@ -182,8 +182,8 @@ struct PulledSphere {
   }
   static core::GraspSettings settings() {
     core::GraspSettings s;
-    s.cells = 4;
-    s.cellSize_mm = 10.0;
+    s.lattice.cells = 4;
+    s.lattice.cellSize_mm = 10.0;
     return s;
   }
   core::TriangleMesh mesh;

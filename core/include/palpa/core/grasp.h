@@ -38,16 +38,16 @@ struct Support {
 
 struct GraspSettings {
   double captureDistance_mm = 5.0;  // the tip must be this close to the surface to grasp
-  double cellSize_mm = 10.0;
-  int cells = 4;
-  SelectionMode selection = SelectionMode::Walk;
+  // The lattice as given: cellSize_mm is the catalog's cell (a graded jaw grasp refines level 0
+  // below it, regionCellSize), cells the Fixed region's n (gradedCells the Graded one's), and
+  // maxCellSize_mm of 0 keeps the coarsest cells at cellSize_mm, so that the organ is carried
+  // at the catalog's cell size at least. Its material comes from the tissue's fields below.
+  LatticeSettings lattice;
   double youngsModulus_kPa = 5.0;  // liver, references.md
   // Poisson's ratio; the springs' own 5/19 needs no volume term (the paper's lattice).
   double poissonRatio = 5.0 / 19.0;
   Calibration calibration = Calibration::Lattice;
   SpringMix springMix = SpringMix::Equal;  // the tissue model's is Isotropic
-  SpringLaw springLaw = SpringLaw::Hooke;
-  double density_kgpmm3 = 1.06e-6;
   GripMode grip = GripMode::Coupling;
   double r0_mm = 15.0;        // Coupling: the finger's reach; the paper uses 10 and 30 (Fig. 11)
   double alpha = 1.0;         // Coupling: [kg/(s^2 mm^3)], paper eq. (2)
@@ -55,15 +55,10 @@ struct GraspSettings {
   // Jaw and support bonds: stiffness per area gamma E / L_cell [mN/mm^3], so that the bond
   // is gamma times stiffer than the cell it acts on.
   double bondFactor = 50.0;
-  RegionBoundary boundary = RegionBoundary::Fixed;
   // Graded with a jaw: level 0's cells are halved until they are at most this fraction of
   // the jaw radius, so that the footprint spans cells.
   double jawCellFraction = 0.5;
-  int maxLevels = 8;
-  int gradedCells = 8;  // Graded: level 0's n (a multiple of 4), instead of `cells`
-  // Graded: the coarsest cells [mm]; 0: cellSize_mm, so that the organ is carried at the
-  // catalog's cell size at least.
-  double maxCellSize_mm = 0.0;
+  int gradedCells = 8;  // Graded: level 0's n (a multiple of 4), instead of lattice.cells
   // A bond through a cell holds all of it, so a bonded patch acts like one about half a cell
   // wider at its edge: the jaw's footprint is bonded within jawRadius - this x L, and the
   // support eroded by this x L_cell from its edge (0: as given).

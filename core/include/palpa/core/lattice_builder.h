@@ -18,24 +18,31 @@ enum class RegionBoundary {
   Graded,
 };
 
-struct LatticeParams {
+// A lattice as the settings give it: its cells, how its surface is chosen, what holds its
+// edge, its springs' law and the tissue's density.
+struct LatticeSettings {
   double cellSize_mm = 10.0;  // level 0
   int cells = 4;              // n of the n^3 region; Graded rounds it up to a multiple of 4
   SelectionMode selection = SelectionMode::Walk;
-  double springConstant_mNpmm = 1.0;  // k of one laid spring of level 0
-  double volumeModulus_kPa = 0.0;     // lambda' of each cell's volume term
-  double bodyWeight = 1.0;            // the body diagonals' k per k (LatticeMaterial)
   SpringLaw springLaw = SpringLaw::Hooke;
   double density_kgpmm3 = 1.06e-6;  // tissue, references.md
   RegionBoundary boundary = RegionBoundary::Fixed;
   int maxLevels = 8;  // Graded: at most this many levels, level 0 included
-  // Graded: no coarser cells than this [mm]; that level then covers the whole organ, since
-  // cells much larger than the organ's thickness make it too stiff in bending.
-  double maxCellSize_mm = 1e9;
+  // Graded: no coarser cells than this [mm], 0: cellSize_mm; that level then covers the
+  // whole organ, since cells much larger than the organ's thickness make it too stiff in
+  // bending.
+  double maxCellSize_mm = 0.0;
   // Graded: weight each surface cell's springs, volume term and mass by the fraction of it
   // inside the organ (8 winding-number samples), so that cells sticking out of the organ do
   // not stiffen it (paper sec. 4).
   bool insideWeights = true;
+};
+
+// What buildLattice() lays: the settings, with the material the tissue gives the springs.
+struct LatticeParams : LatticeSettings {
+  double springConstant_mNpmm = 1.0;  // k of one laid spring of level 0
+  double volumeModulus_kPa = 0.0;     // lambda' of each cell's volume term
+  double bodyWeight = 1.0;            // the body diagonals' k per k (LatticeMaterial)
   // Something else holds the organ (a support bond): do not anchor a whole object.
   bool supported = false;
 };
