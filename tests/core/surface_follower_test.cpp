@@ -15,7 +15,7 @@ namespace {
 struct PulledGrasp {
   PulledGrasp(const MeshBvh& bvh, const Eigen::Vector3d& at, int cells = 6) {
     GraspSettings settings;
-    settings.cells = cells;
+    settings.lattice.cells = cells;
     grasp = std::make_unique<Grasp>(bvh, settings);
     tip.position = at;
     start = grasp->begin(tip);
