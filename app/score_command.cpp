@@ -318,16 +318,20 @@ Action addScoreCommand(CLI::App& app) {
   CLI::Option* csv = cmd->add_option("--trajectory", o->trajectory, "CSV trajectory to play")
                          ->excludes(script)
                          ->excludes(rough);
-  cmd->add_option("--replay", o->replay, "replay a recorded session's stylus (its id)")
-      ->excludes(script)
-      ->excludes(rough)
-      ->excludes(csv)
-      ->check(CLI::PositiveNumber);
+  // A replay runs offline: it builds inline and hands each lattice over on its recorded tick,
+  // which at live pacing would put the build on the servo thread.
+  CLI::Option* replay =
+      cmd->add_option("--replay", o->replay, "replay a recorded session's stylus (its id)")
+          ->excludes(script)
+          ->excludes(rough)
+          ->excludes(csv)
+          ->check(CLI::PositiveNumber);
   cmd->add_option("--organ", o->organ, "override the scenario's organ (a name or a mesh file)");
   addMeshSourceOptions(cmd, o->source);
   cmd->add_option("--db", o->db, "the session database (default: the user's palpa.db)");
   cmd->add_flag("--realtime", o->realtime,
-                "pace the device at wall-clock 1 kHz through the servo thread, as a live session");
+                "pace the device at wall-clock 1 kHz through the servo thread, as a live session")
+      ->excludes(replay);
   cmd->add_option("--jobs", o->jobs, "threads for --all")->check(CLI::Range(1, 64));
   cmd->add_option("--json", o->jsonPath, "write the score and metrics as JSON");
   cmd->add_flag("--quiet", o->quiet, "print nothing but errors");

@@ -176,8 +176,9 @@ void ServoLoop::tick() noexcept {
   sample.toolEvents = tool.events;
   sample.safetyEvents = safe.events;
   sample.graspId = graspId;
-  if (grasp != nullptr) {
-    sample.maxStrain = grasp->gripStrain();
+  if (grasp != nullptr) sample.maxStrain = grasp->gripStrain();
+  // Only a tick that stepped has iterations of its own (a bad pose skips the step).
+  if (grasp != nullptr && tool.stepped) {
     sample.cgIterations = static_cast<std::uint32_t>(grasp->lastStep().iterations);
   }
   const std::int64_t end = nowNs();

@@ -84,6 +84,7 @@ ToolOutput ToolMachine::update(const DeviceState& state) noexcept {
   if (m_state == ToolState::Probing) stepProbe(state, out);
   if (m_state == ToolState::Relaxing) {
     m_grasp->step(tip);
+    out.stepped = true;
     if (m_grasp->state() == core::GraspState::Idle) {
       drop();
       out.events |= kLatticeDropped;
@@ -219,6 +220,7 @@ void ToolMachine::stepGrasp(const DeviceState& state, ToolOutput& out) noexcept 
   if (m_settings.mode != ToolMode::Twist) {
     out.wrench = m_grasp->step(state.pose);
     out.fresh = stepped(m_grasp->lastStepStatus());
+    out.stepped = true;
     return;
   }
   // Twist: the grip point stays where it was taken and the orientation alone turns the
@@ -226,6 +228,7 @@ void ToolMachine::stepGrasp(const DeviceState& state, ToolOutput& out) noexcept 
   core::Pose tip = state.pose;
   tip.position = m_gripTip.position;
   out.wrench.torque = m_grasp->step(tip).torque;
+  out.stepped = true;
   out.wrench.force =
       m_settings.twistHoldStiffness_mNpmm * (m_gripTip.position - state.pose.position);
   out.fresh = stepped(m_grasp->lastStepStatus());
@@ -257,6 +260,7 @@ void ToolMachine::stepProbe(const DeviceState& state, ToolOutput& out) noexcept 
     finger.position = m_proxy;
     w = m_grasp->step(finger);
     out.fresh = stepped(m_grasp->lastStepStatus());
+    out.stepped = true;
     // One-sided: where the lattice lags behind a retracting tip, it does not pull it in.
     const double normal = w.force.dot(m_normal);
     if (normal < 0.0) w.force -= normal * m_normal;

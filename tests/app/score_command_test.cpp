@@ -348,6 +348,10 @@ TEST_F(ScoreCommand, BadInputFailsWithAClearMessage) {
   const Result replay = run("score --replay 99 --trainee x --db " + db);
   EXPECT_EQ(replay.exitCode, 2);
   EXPECT_NE(replay.output.find("99"), std::string::npos) << replay.output;
+  // A replay builds inline on its recorded ticks: at live pacing that would be the servo thread.
+  const Result live = run("score --replay 1 --realtime --trainee x --db " + db);
+  EXPECT_NE(live.exitCode, 0);
+  EXPECT_NE(live.output.find("excludes"), std::string::npos) << live.output;
   EXPECT_EQ(run("score --scenario sphere_retract --db " + db).exitCode, 2);  // no trainee
   const Result script = run("score --scenario sphere_retract --trainee x --script " +
                             path("none.json") + " --db " + db);

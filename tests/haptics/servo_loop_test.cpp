@@ -190,6 +190,9 @@ TEST(ServoLoop, BadReadingsRenderZeroAndTheGraspGoesOn) {
   ASSERT_EQ(n, 402u);
   EXPECT_NE(samples[300].safetyEvents & kBadPose, 0u);
   EXPECT_NE(samples[301].toolEvents & kDeviceUnread, 0u);
+  // The bad pose's tick did not step the lattice: it has no solver iterations of its own.
+  EXPECT_GT(samples[299].cgIterations, 0u);
+  EXPECT_EQ(samples[300].cgIterations, 0u);
 }
 
 TEST(ServoLoop, GraspStartRampsTheForceIn) {

@@ -44,6 +44,7 @@ struct ToolSettings {
 struct ToolOutput {
   core::Wrench wrench;       // on the hand [mN, mN*mm], before safety
   bool fresh = true;         // false when the lattice could not give this tick's wrench
+  bool stepped = false;      // the lattice stepped this tick (Grasp::lastStep is this tick's)
   std::uint32_t events = 0;  // ToolEvent bits
 };
 
