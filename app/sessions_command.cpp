@@ -186,23 +186,30 @@ void writeSamplesCsv(std::FILE* out, const std::vector<core::ServoSample>& sampl
   }
 }
 
-json samplesJson(std::int64_t session, const std::vector<core::ServoSample>& samples) {
+// Streamed a row at a time, so that an hour's session (3.6 million ticks) is never one tree.
+void writeSamplesJson(const std::string& path, std::int64_t session,
+                      const std::vector<core::ServoSample>& samples) {
+  std::ofstream out(path);
+  if (!out) throw LoadError(path, 0, "cannot open for writing");
   json units = json::object();
   for (const data::SampleField& field : data::kSampleFields) units[field.column] = field.unit;
-  json rows = json::array();
-  for (const core::ServoSample& s : samples) {
-    json row = json::object();
-    data::visitSample(s, [&](int k, auto value) { row[data::kSampleFields[k].column] = value; });
-    rows.push_back(std::move(row));
+  out << "{\"session\":" << session << ",\"units\":" << units.dump() << ",\"samples\":[";
+  json row = json::object();
+  for (std::size_t n = 0; n < samples.size(); ++n) {
+    data::visitSample(samples[n],
+                      [&](int k, auto value) { row[data::kSampleFields[k].column] = value; });
+    out << (n == 0 ? "" : ",") << row.dump();
   }
-  return {{"session", session}, {"units", units}, {"samples", rows}};
+  out << "]}\n";
+  out.close();
+  if (!out) throw LoadError(path, 0, "write failed (disk full?)");
 }
 
 int runSamples(const ListOptions& o) {
   const data::SessionStore store(dbOf(o));
   store.session(o.session);  // a missing session fails naming the file
   const std::vector<core::ServoSample> samples = store.samples(o.session);
-  if (!o.jsonPath.empty()) writeJsonFile(o.jsonPath, samplesJson(o.session, samples));
+  if (!o.jsonPath.empty()) writeSamplesJson(o.jsonPath, o.session, samples);
   if (!o.csvPath.empty() || o.jsonPath.empty()) {
     std::FILE* out = o.csvPath.empty() ? stdout : std::fopen(o.csvPath.c_str(), "w");
     if (out == nullptr) throw LoadError(o.csvPath, 0, "cannot open for writing");

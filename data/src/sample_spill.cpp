@@ -14,6 +14,7 @@
 #include <type_traits>
 
 #include "palpa/core/load_error.h"
+#include "palpa/data/sample_fields.h"
 
 namespace palpa::data {
 namespace {
@@ -22,7 +23,7 @@ static_assert(std::is_trivially_copyable_v<core::ServoSample>,
               "the spill writes samples as their bytes");
 
 constexpr char kMagic[8] = {'P', 'A', 'L', 'P', 'A', 'S', 'P', 'L'};
-constexpr std::uint32_t kVersion = 1;
+constexpr std::uint32_t kVersion = 2;
 constexpr std::uint32_t kChunkMagic = 0x4b4e4843;  // "CHNK" in little-endian bytes
 
 struct FileHeader {
@@ -30,6 +31,7 @@ struct FileHeader {
   std::uint32_t version;
   std::uint32_t sampleSize;
   std::int64_t session;
+  std::uint64_t layout;  // sampleLayout(): a spill of another build's samples is refused
 };
 
 struct ChunkHeader {
@@ -48,6 +50,26 @@ std::uint64_t fnv1a(const char* bytes, std::size_t n,
     hash *= 1099511628211ull;
   }
   return hash;
+}
+
+// Each described field's offset and size in ServoSample, hashed: a field added into padding
+// leaves sizeof unchanged but changes this, so the bytes of another build are never misread.
+std::uint64_t sampleLayout() noexcept {
+  static const std::uint64_t layout = [] {
+    const core::ServoSample s{};
+    const char* base = reinterpret_cast<const char*>(&s);
+    std::uint64_t hash = fnv1a(nullptr, 0);
+    auto add = [&](const void* member, std::size_t size) {
+      const std::uint64_t entry[2] = {
+          static_cast<std::uint64_t>(static_cast<const char*>(member) - base), size};
+      hash = fnv1a(reinterpret_cast<const char*>(entry), sizeof entry, hash);
+    };
+#define PALPA_SAMPLE_LAYOUT(column, unit, kind, member, since) add(&s.member, sizeof(s.member));
+    PALPA_SAMPLE_FIELDS(PALPA_SAMPLE_LAYOUT)
+#undef PALPA_SAMPLE_LAYOUT
+    return hash;
+  }();
+  return layout;
 }
 
 [[noreturn]] void failErrno(const std::string& path, const std::string& what) {
@@ -181,6 +203,7 @@ void SampleSpill::create() {
     header.version = kVersion;
     header.sampleSize = sizeof(core::ServoSample);
     header.session = m_session;
+    header.layout = sampleLayout();
     writeAll(fd, fresh, reinterpret_cast<const char*>(&header), sizeof header, 0);
     if (fdatasync(fd) != 0) failErrno(fresh, "cannot sync the spill file");
     if (std::rename(fresh.c_str(), m_path.c_str()) != 0) {
@@ -305,13 +328,14 @@ std::uint64_t mergeLeftoverSpills(SessionStore& store, std::string& error) noexc
               std::memcmp(header.magic, kMagic, sizeof kMagic) != 0) {
             throw LoadError(path, 0, "not a spill file");
           }
-          if (header.version != kVersion || header.sampleSize != sizeof(core::ServoSample)) {
-            throw LoadError(path, 0,
-                            "spill version " + std::to_string(header.version) + " with " +
-                                std::to_string(header.sampleSize) +
-                                "-byte samples; this build reads version " +
-                                std::to_string(kVersion) + " with " +
-                                std::to_string(sizeof(core::ServoSample)) + "-byte samples");
+          if (header.version != kVersion || header.sampleSize != sizeof(core::ServoSample) ||
+              header.layout != sampleLayout()) {
+            throw LoadError(
+                path, 0,
+                "spill version " + std::to_string(header.version) + " of " +
+                    std::to_string(header.sampleSize) + "-byte samples, not this build's version " +
+                    std::to_string(kVersion) + " of " + std::to_string(sizeof(core::ServoSample)) +
+                    "-byte samples in its layout");
           }
           std::uint64_t offset = sizeof header;
           std::uint64_t passed = 0;

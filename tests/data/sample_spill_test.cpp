@@ -119,5 +119,26 @@ TEST(SampleSpill, ADamagedChunkIsReportedAndTheFileKept) {
   EXPECT_EQ(rows(path), 0);
 }
 
+TEST(SampleSpill, ASpillOfAnotherSampleLayoutIsRefusedAndKept) {
+  TempDir dir;
+  const std::string path = dir.file("s.db");
+  const std::int64_t session = leaveSpill(path, {{0, 100}});
+  const std::string file = SampleSpill::pathFor(path, session);
+  {
+    // The header's layout hash (after magic, version, sample size and session: byte 24) as
+    // another build's, whose samples are as large but laid out otherwise.
+    std::fstream bytes(file, std::ios::in | std::ios::out | std::ios::binary);
+    bytes.seekg(24);
+    const char was = static_cast<char>(bytes.get());
+    bytes.seekp(24);
+    bytes.put(static_cast<char>(was ^ 0x01));
+  }
+  SessionStore store(path);
+  EXPECT_EQ(store.spilledSamplesMergedAtOpen(), 0u);
+  EXPECT_NE(store.spillErrorAtOpen().find("layout"), std::string::npos) << store.spillErrorAtOpen();
+  EXPECT_TRUE(std::filesystem::exists(file));
+  EXPECT_EQ(rows(path), 0);
+}
+
 }  // namespace
 }  // namespace palpa::data

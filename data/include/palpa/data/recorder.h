@@ -20,7 +20,7 @@ class SampleSpill;  // data/src/sample_spill.h
 struct RecorderSettings {
   double flushEvery_s = 0.1;  // a kill -9 loses at most this much (and the batch in flight)
   std::size_t batch = 4096;   // samples taken from the ring at a time, and per spill chunk
-  // The most samples held in memory while the database refuses writes: 8192 samples of 216
+  // The most samples held in memory while the database refuses writes: 8192 samples of 224
   // bytes, 1.8 MB, 8.2 s at 1 kHz. Beyond it they go to the spill file.
   std::size_t pendingCap = 8192;
 };
