@@ -188,7 +188,7 @@ void Recorder::drainAndWrite(bool last) noexcept {
   try {
     // The spill holds older samples than memory, so it goes first and memory waits for it:
     // the database never holds a tick past a spilled one, which the merge's skip relies on.
-    if (!m_spill->empty()) attempt([&] { written += m_spill->mergeInto(m_store, m_batch); });
+    if (!m_spill->empty()) attempt([&] { m_spill->mergeInto(m_store, m_batch, written); });
     // At most one ring's worth per flush, so a producer faster than the drain cannot hold the
     // recorder here; after the servo has stopped that is everything it pushed. Memory takes
     // at most pendingCap at a time: at the cap it is written, or spilled while the database

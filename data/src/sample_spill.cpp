@@ -127,12 +127,12 @@ std::string takeText(const std::string& in, std::size_t& at, std::uint32_t n,
 // The file's chunks from `offset` up to byte `end` into `session`, one transaction each;
 // `offset` and `passed` (samples) follow what is committed, so a throw leaves them at the
 // failing chunk. A chunk reaching past `end` or the file's end is incomplete and ends the
-// merge. Returns the samples written (a chunk stored before is passed, not written).
-std::uint64_t mergeChunks(int fd, const std::string& path, std::int64_t session,
-                          std::uint64_t& offset, std::uint64_t end, std::uint64_t& passed,
-                          SessionStore& store, std::vector<core::ServoSample>& buffer) {
+// merge. Adds the samples written to `written` as each chunk commits, so that a throw leaves it
+// counting what did (a chunk stored before is passed, not written).
+void mergeChunks(int fd, const std::string& path, std::int64_t session, std::uint64_t& offset,
+                 std::uint64_t end, std::uint64_t& passed, std::uint64_t& written,
+                 SessionStore& store, std::vector<core::ServoSample>& buffer) {
   const std::optional<std::uint64_t> stored = store.lastTick(session);
-  std::uint64_t written = 0;
   std::string payload;
   std::vector<SessionEvent> events;
   for (;;) {
@@ -174,7 +174,6 @@ std::uint64_t mergeChunks(int fd, const std::string& path, std::int64_t session,
     offset += sizeof chunk + payload.size();
     passed += chunk.samples;
   }
-  return written;
 }
 
 }  // namespace
@@ -281,14 +280,13 @@ void SampleSpill::append(std::span<const core::ServoSample> samples,
   m_samples += samples.size();
 }
 
-std::uint64_t SampleSpill::mergeInto(SessionStore& store, std::vector<core::ServoSample>& buffer) {
-  if (m_fd < 0) return 0;
+void SampleSpill::mergeInto(SessionStore& store, std::vector<core::ServoSample>& buffer,
+                            std::uint64_t& written) {
+  if (m_fd < 0) return;
   std::uint64_t passed = 0;
   try {
-    const std::uint64_t written =
-        mergeChunks(m_fd, m_path, m_session, m_merged, m_size, passed, store, buffer);
+    mergeChunks(m_fd, m_path, m_session, m_merged, m_size, passed, written, store, buffer);
     remove();
-    return written;
   } catch (...) {
     m_samples -= std::min(passed, m_samples);
     throw;
@@ -339,8 +337,8 @@ std::uint64_t mergeLeftoverSpills(SessionStore& store, std::string& error) noexc
           }
           std::uint64_t offset = sizeof header;
           std::uint64_t passed = 0;
-          merged += mergeChunks(fd, path, header.session, offset,
-                                static_cast<std::uint64_t>(opened.st_size), passed, store, buffer);
+          mergeChunks(fd, path, header.session, offset, static_cast<std::uint64_t>(opened.st_size),
+                      passed, merged, store, buffer);
           unlink(path.c_str());
         }
       } catch (const std::exception& e) {

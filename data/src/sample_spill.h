@@ -51,8 +51,9 @@ class SampleSpill {
   // Writes what is not merged yet into the store, chunk by chunk in tick order, then deletes
   // the file. `buffer` holds one chunk's samples. Throws LoadError (the database's or the
   // spill's) with the chunks before the failing one committed; the next call goes on from
-  // there. Returns the samples written.
-  std::uint64_t mergeInto(SessionStore& store, std::vector<core::ServoSample>& buffer);
+  // there. Adds the samples written to `written` as each chunk commits, a throw or not.
+  void mergeInto(SessionStore& store, std::vector<core::ServoSample>& buffer,
+                 std::uint64_t& written);
 
  private:
   void create();

@@ -11,6 +11,7 @@
 #include <utility>
 #include <vector>
 
+#include "palpa/core/load_error.h"
 #include "store_test_support.h"
 
 namespace palpa::data {
@@ -62,7 +63,9 @@ TEST(SampleSpill, AMergeRepeatedAfterItsCommitsAddsNothingTwice) {
     EXPECT_EQ(spill.samples(), 1000u);
     std::filesystem::copy_file(file, copy);
     std::vector<core::ServoSample> buffer;
-    EXPECT_EQ(spill.mergeInto(store, buffer), 1000u);
+    std::uint64_t written = 0;
+    spill.mergeInto(store, buffer, written);
+    EXPECT_EQ(written, 1000u);
     EXPECT_TRUE(spill.empty());
     EXPECT_FALSE(std::filesystem::exists(file));
   }
@@ -77,6 +80,35 @@ TEST(SampleSpill, AMergeRepeatedAfterItsCommitsAddsNothingTwice) {
   EXPECT_EQ(store.session(session).samples, 1000);
   ASSERT_EQ(store.events(session).size(), 1u);
   EXPECT_EQ(store.events(session)[0].detail, "grasp 1");
+}
+
+TEST(SampleSpill, AMergeCutShortCountsTheChunksItCommitted) {
+  TempDir dir;
+  const std::string path = dir.file("s.db");
+  std::int64_t session = 0;
+  {
+    SessionStore store(path);
+    session = store.beginSession(sessionStart("Ada"));
+  }
+  SessionStore store(path);
+  SampleSpill spill(path, session);
+  spill.append(ticks(0, 1200), {}, 300);  // four chunks of 300
+  // Room for about one chunk more: the file may grow by 30 pages, a chunk takes some 20.
+  const std::int64_t pages = RawDb(path).integer("PRAGMA page_count");
+  store.restrictForTests(pages + 30, false);
+  std::vector<core::ServoSample> buffer;
+  std::uint64_t written = 0;
+  EXPECT_THROW(spill.mergeInto(store, buffer, written), LoadError);
+  const std::int64_t stored = rows(path);
+  EXPECT_GT(stored, 0);
+  EXPECT_LT(stored, 1200);
+  // What committed is counted as written and is no longer the spill's.
+  EXPECT_EQ(static_cast<std::int64_t>(written), stored);
+  EXPECT_EQ(spill.samples(), 1200u - written);
+  store.restrictForTests(0, false);
+  spill.mergeInto(store, buffer, written);
+  EXPECT_EQ(written, 1200u);
+  EXPECT_EQ(rows(path), 1200);
 }
 
 TEST(SampleSpill, AShortLastChunkIsLeftOut) {
