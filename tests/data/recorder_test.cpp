@@ -27,15 +27,11 @@
 namespace palpa::data {
 namespace {
 
+using test::beginSessionIn;
 using test::RawDb;
 using test::sampleAt;
 using test::sessionStart;
 using test::TempDir;
-
-std::int64_t beginSession(const std::string& path) {
-  SessionStore store(path);
-  return store.beginSession(sessionStart("Ada"));
-}
 
 void push(core::SpscRing<core::ServoSample>& ring, const core::ServoSample& s) {
   while (!ring.push(s)) std::this_thread::yield();
@@ -63,7 +59,7 @@ TickSpan ticksOf(const std::string& path, std::int64_t session) {
 TEST(Recorder, WritesEverySampleOfFiveSecondsAt1kHz) {
   TempDir dir;
   const std::string path = dir.file("r.db");
-  const std::int64_t session = beginSession(path);
+  const std::int64_t session = beginSessionIn(path);
   // A ring smaller than the run, so the producer outruns the recorder and has to wait for it.
   core::SpscRing<core::ServoSample> ring(1024);
   RecorderSettings settings;
@@ -102,7 +98,7 @@ TEST(Recorder, WritesEverySampleOfFiveSecondsAt1kHz) {
 TEST(Recorder, TheThreadFlushesOnItsOwnBetweenStartAndStop) {
   TempDir dir;
   const std::string path = dir.file("r.db");
-  const std::int64_t session = beginSession(path);
+  const std::int64_t session = beginSessionIn(path);
   core::SpscRing<core::ServoSample> ring(4096);
   RecorderSettings settings;
   settings.flushEvery_s = 0.005;
@@ -122,7 +118,7 @@ TEST(Recorder, TheThreadFlushesOnItsOwnBetweenStartAndStop) {
 TEST(Recorder, StopDrainsEverythingPushedBeforeIt) {
   TempDir dir;
   const std::string path = dir.file("r.db");
-  const std::int64_t session = beginSession(path);
+  const std::int64_t session = beginSessionIn(path);
   core::SpscRing<core::ServoSample> ring(8192);
   RecorderSettings settings;
   settings.flushEvery_s = 3600.0;  // the thread would not flush on its own within the test
@@ -145,7 +141,7 @@ TEST(Recorder, StopDrainsEverythingPushedBeforeIt) {
 TEST(Recorder, DerivesEventsFromTheSamplesBits) {
   TempDir dir;
   const std::string path = dir.file("r.db");
-  const std::int64_t session = beginSession(path);
+  const std::int64_t session = beginSessionIn(path);
   core::SpscRing<core::ServoSample> ring(1024);
   Recorder recorder(path, session, ring);
   std::vector<core::ServoSample> samples;
@@ -211,7 +207,7 @@ TEST(Recorder, DerivesEventsFromTheSamplesBits) {
 TEST(Recorder, EdgesCarryAcrossFlushesAndRingLossIsRecorded) {
   TempDir dir;
   const std::string path = dir.file("r.db");
-  const std::int64_t session = beginSession(path);
+  const std::int64_t session = beginSessionIn(path);
   core::SpscRing<core::ServoSample> ring(1024);
   Recorder recorder(path, session, ring);
   core::ServoSample s = sampleAt(0);
@@ -241,7 +237,7 @@ TEST(Recorder, EdgesCarryAcrossFlushesAndRingLossIsRecorded) {
 TEST(Recorder, AFullDiskKeepsSamplesPendingAndWritesThemOnceThereIsRoom) {
   TempDir dir;
   const std::string path = dir.file("r.db");
-  const std::int64_t session = beginSession(path);
+  const std::int64_t session = beginSessionIn(path);
   core::SpscRing<core::ServoSample> ring(8192);
   Recorder recorder(path, session, ring);
   pushTicks(ring, 0, 500);
@@ -284,7 +280,7 @@ TEST(Recorder, AFullDiskKeepsSamplesPendingAndWritesThemOnceThereIsRoom) {
 TEST(Recorder, AReadOnlyDatabaseIsReportedWithoutACrash) {
   TempDir dir;
   const std::string path = dir.file("r.db");
-  const std::int64_t session = beginSession(path);
+  const std::int64_t session = beginSessionIn(path);
   core::SpscRing<core::ServoSample> ring(4096);
   RecorderSettings settings;
   settings.flushEvery_s = 0.001;
@@ -322,7 +318,7 @@ void expectSampleOfTick(const core::ServoSample& s, std::uint64_t tick) {
 TEST(Recorder, AMinuteOfFullDiskSpillsBeyondTheCapAndMergesInTickOrder) {
   TempDir dir;
   const std::string path = dir.file("r.db");
-  const std::int64_t session = beginSession(path);
+  const std::int64_t session = beginSessionIn(path);
   const std::string spill = SampleSpill::pathFor(path, session);
   core::SpscRing<core::ServoSample> ring(8192);
   const RecorderSettings settings;  // the stated cap
@@ -400,7 +396,7 @@ TEST(Recorder, AMinuteOfFullDiskSpillsBeyondTheCapAndMergesInTickOrder) {
 TEST(Recorder, ASpillThatCannotBeWrittenKeepsTheNewestAndCountsTheDropped) {
   TempDir dir;
   const std::string path = dir.file("r.db");
-  const std::int64_t session = beginSession(path);
+  const std::int64_t session = beginSessionIn(path);
   core::SpscRing<core::ServoSample> ring(4096);
   RecorderSettings settings;
   settings.pendingCap = 1000;
@@ -455,7 +451,7 @@ TEST(Recorder, ASpillThatCannotBeWrittenKeepsTheNewestAndCountsTheDropped) {
 TEST(Recorder, WhatStopCannotWriteIsSpilledAndMergedAtTheNextOpen) {
   TempDir dir;
   const std::string path = dir.file("r.db");
-  const std::int64_t session = beginSession(path);
+  const std::int64_t session = beginSessionIn(path);
   const std::string spill = SampleSpill::pathFor(path, session);
   {
     core::SpscRing<core::ServoSample> ring(4096);
@@ -487,7 +483,7 @@ TEST(Recorder, ASpillLeftByAKilledProcessIsMergedAtTheNextOpen) {
     // The recording process: its session, 500 samples written, then 20,000 with the disk
     // full (two caps spilled, the rest in memory), then SIGKILL mid-session.
     try {
-      const std::int64_t session = beginSession(path);
+      const std::int64_t session = beginSessionIn(path);
       core::SpscRing<core::ServoSample> ring(4096);
       Recorder recorder(path, session, ring);
       pushTicks(ring, 0, 500);

@@ -17,6 +17,7 @@
 namespace palpa::data {
 namespace {
 
+using test::beginSessionIn;
 using test::RawDb;
 using test::sampleAt;
 using test::sessionStart;
@@ -47,11 +48,7 @@ std::int64_t rows(const std::string& path) {
 TEST(SampleSpill, AMergeRepeatedAfterItsCommitsAddsNothingTwice) {
   TempDir dir;
   const std::string path = dir.file("s.db");
-  std::int64_t session = 0;
-  {
-    SessionStore store(path);
-    session = store.beginSession(sessionStart("Ada"));
-  }
+  const std::int64_t session = beginSessionIn(path);
   const std::string file = SampleSpill::pathFor(path, session);
   const std::string copy = dir.file("copy");
   {
@@ -85,11 +82,7 @@ TEST(SampleSpill, AMergeRepeatedAfterItsCommitsAddsNothingTwice) {
 TEST(SampleSpill, AMergeCutShortCountsTheChunksItCommitted) {
   TempDir dir;
   const std::string path = dir.file("s.db");
-  std::int64_t session = 0;
-  {
-    SessionStore store(path);
-    session = store.beginSession(sessionStart("Ada"));
-  }
+  const std::int64_t session = beginSessionIn(path);
   SessionStore store(path);
   SampleSpill spill(path, session);
   spill.append(ticks(0, 1200), {}, 300);  // four chunks of 300

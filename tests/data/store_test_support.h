@@ -91,6 +91,12 @@ inline SessionStart sessionStart(const std::string& trainee) {
   return start;
 }
 
+// A new session of Ada's in the database at `path`, the store closed again: its id.
+inline std::int64_t beginSessionIn(const std::string& path) {
+  SessionStore store(path);
+  return store.beginSession(sessionStart("Ada"));
+}
+
 // Tick k of a made-up trajectory: every double differs and has a full mantissa, so any
 // rounding, truncation to float or swapped column shows.
 inline core::ServoSample sampleAt(std::uint64_t tick) {
