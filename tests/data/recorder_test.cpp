@@ -30,7 +30,6 @@ namespace {
 using test::beginSessionIn;
 using test::RawDb;
 using test::sampleAt;
-using test::sessionStart;
 using test::TempDir;
 
 void push(core::SpscRing<core::ServoSample>& ring, const core::ServoSample& s) {
