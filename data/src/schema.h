@@ -7,7 +7,7 @@ namespace palpa::data {
 class SqliteDb;
 
 // The schema version this build migrates to (PRAGMA user_version; 0 is an empty file).
-inline constexpr int kSchemaVersion = 3;
+inline constexpr int kSchemaVersion = 4;
 
 // Version 1 as it was first released: the historical starting point of the migrations, kept
 // verbatim (tests build a version-1 database from it).

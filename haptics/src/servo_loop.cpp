@@ -177,6 +177,7 @@ void ServoLoop::tick() noexcept {
   sample.safetyEvents = safe.events;
   sample.graspId = graspId;
   if (grasp != nullptr) sample.maxStrain = grasp->gripStrain();
+  copy3(m_tools.proxy(), sample.contact_mm);
   // Only a tick that stepped has iterations of its own (a bad pose skips the step).
   if (grasp != nullptr && tool.stepped) {
     sample.cgIterations = static_cast<std::uint32_t>(grasp->lastStep().iterations);

@@ -83,7 +83,7 @@ TEST(SessionStore, MigratesAnEmptyFileToTheCurrentSchema) {
   }
   RawDb db(path);
   EXPECT_EQ(db.integer("PRAGMA user_version"), SessionStore::schemaVersion());
-  EXPECT_EQ(SessionStore::schemaVersion(), 3);
+  EXPECT_EQ(SessionStore::schemaVersion(), 4);
   EXPECT_EQ(db.text("PRAGMA journal_mode"), "wal");
   for (const char* table :
        {"trainees", "organs", "scenarios", "sessions", "samples", "events", "metrics"}) {
@@ -160,7 +160,7 @@ TEST(SessionStore, MigratesAVersion2DatabaseAddingTheSampleColumns) {
   SessionStore store(path);
   {
     RawDb db(path);
-    EXPECT_EQ(db.integer("PRAGMA user_version"), 3);
+    EXPECT_EQ(db.integer("PRAGMA user_version"), 4);
     EXPECT_TRUE(hasColumn(db, "samples", "cg_iterations"));
     EXPECT_EQ(db.text("PRAGMA integrity_check"), "ok");
   }

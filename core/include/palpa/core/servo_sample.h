@@ -36,7 +36,13 @@ struct EventName {
   /* a lattice build's result reached the tools this tick: beside the loop 1-5 ticks after */  \
   /* the request, inline the tick that asked for it; a replay hands each build over on its */  \
   /* recorded tick (haptics::handoverTicks) */                                                 \
-  X(kBuildHandedOver, 8, "build_handed_over", false)
+  X(kBuildHandedOver, 8, "build_handed_over", false)                                           \
+  /* the tissue slid out of the jaws: the pull along the jaw plane beat their friction */      \
+  X(kSlipped, 9, "slip", true)                                                                 \
+  /* the jaws' pressure (grip over footprint area) passed the tissue's crush threshold */      \
+  X(kCrushed, 10, "crush", true)                                                               \
+  /* the strain at the grip passed the tissue's tear threshold: the grasp lets go */           \
+  X(kTorn, 11, "tear", true)
 
 // What happened in one tick, as bits.
 enum ToolEvent : std::uint32_t {
@@ -111,6 +117,14 @@ struct ServoSample {
   // The solver's CG iterations this tick (core::Grasp::lastStep): a stutter in busy_us shows
   // here when the solver was what took the time. 0 without a lattice.
   std::uint32_t cgIterations = 0;
+  // The jaws' pinch force [mN]: 0 open, the grip's set value once closed (ramped in between).
+  double grip_mN = 0.0;
+  // Where the tool meets the tissue [mm]: the jaws' footprint centre as held, the probe's
+  // proxy while probing, else the tip.
+  double contact_mm[3] = {};
+  // The damage done this tick: the crush pressure or the tear strain over its threshold (>= 1
+  // on the tick a kCrushed or kTorn event is set), else 0.
+  double damage = 0.0;
 };
 
 }  // namespace palpa::core

@@ -52,7 +52,12 @@ namespace palpa::data {
   X("period_us", "us", Real, period_us, 1)              \
   X("busy_us", "us", Real, busy_us, 1)                  \
   X("grasp_id", "", Integer, graspId, 1)                \
-  X("cg_iterations", "", Integer, cgIterations, 3)
+  X("cg_iterations", "", Integer, cgIterations, 3)      \
+  X("grip_mN", "mN", Real, grip_mN, 4)                  \
+  X("contact_x_mm", "mm", Real, contact_mm[0], 4)       \
+  X("contact_y_mm", "mm", Real, contact_mm[1], 4)       \
+  X("contact_z_mm", "mm", Real, contact_mm[2], 4)       \
+  X("damage", "1", Real, damage, 4)
 
 enum class SampleKind : std::uint8_t { Integer, Real };
 
