@@ -56,7 +56,9 @@ int runReview(const ReviewOptions& o) {
   const std::string dbPath = o.db.empty() ? data::SessionStore::defaultPath() : o.db;
   ui::ViewOptions options = viewOptions(o.view);
   data::SessionStore store(dbPath);
-  const SessionScene scene = loadSessionScene(store, dbPath, o.session, "", MeshSourceOptions{});
+  SessionScene scene = loadSessionScene(store, dbPath, o.session, "", MeshSourceOptions{});
+  // A two-handed session's review follows its left hand.
+  scene.samples = haptics::handSamples(scene.samples, 0);
   const core::TriangleMesh& mesh = scene.organ.mesh.mesh;
   const core::MeshBvh bvh(mesh);
   const data::Scenario* scenario = scene.scenario ? &*scene.scenario : nullptr;

@@ -97,15 +97,23 @@ int runScore(const ScoreOptions& o) {
   if (organName.empty()) organName = scenario.organ;
   ResolvedOrgan organ = replayed ? replayed->organ : resolveOrgan(organName, o.source, 0.0);
 
-  std::unique_ptr<haptics::Device> device;
+  // One device per hand: a two-handed script or session has a right hand as well.
+  std::vector<std::unique_ptr<haptics::Device>> devices;
   std::uint64_t ticks = 0;
   std::string input;
   // A replay renders through the recorded device's limits, as the session did.
   const haptics::DeviceInfo info =
       replayed ? sessionDevice(replayed->info) : haptics::phantomPremium15_6Dof();
+  // Each hand's recorded handovers, when replaying.
+  std::vector<std::vector<std::uint64_t>> handovers;
   if (replayed) {
-    ticks = replayed->samples.size();
-    device = std::make_unique<haptics::ReplayDevice>(replayed->samples, info);
+    const int hands = haptics::handCount(replayed->samples);
+    for (int h = 0; h < hands; ++h) {
+      std::vector<core::ServoSample> own = haptics::handSamples(replayed->samples, h);
+      ticks = std::max<std::uint64_t>(ticks, own.size());
+      handovers.push_back(haptics::handoverTicks(own));
+      devices.push_back(std::make_unique<haptics::ReplayDevice>(std::move(own), info));
+    }
     input = "replay of session " + std::to_string(o.replay);
   } else {
     std::string script = o.script;
@@ -119,13 +127,19 @@ int runScore(const ScoreOptions& o) {
                    scenario.name.c_str(), o.rough ? "rough " : "");
       return 2;
     }
-    const haptics::Trajectory trajectory = o.trajectory.empty()
-                                               ? haptics::loadKeyframeScript(script)
-                                               : haptics::Trajectory::load(o.trajectory);
-    ticks = static_cast<std::uint64_t>(
-                std::llround((trajectory.endTime() - trajectory.startTime()) / 1e-3)) +
-            1;
-    device = std::make_unique<haptics::ScriptedDevice>(trajectory, info);
+    haptics::HandScripts hands =
+        o.trajectory.empty()
+            ? haptics::loadHandScripts(script)
+            : haptics::HandScripts{haptics::Trajectory::load(o.trajectory), std::nullopt};
+    std::vector<haptics::Trajectory> trajectories{std::move(hands.left)};
+    if (hands.right) trajectories.push_back(std::move(*hands.right));
+    for (haptics::Trajectory& trajectory : trajectories) {
+      ticks = std::max<std::uint64_t>(
+          ticks, static_cast<std::uint64_t>(
+                     std::llround((trajectory.endTime() - trajectory.startTime()) / 1e-3)) +
+                     1);
+      devices.push_back(std::make_unique<haptics::ScriptedDevice>(std::move(trajectory), info));
+    }
     input = o.trajectory.empty() ? script : o.trajectory;
   }
 
@@ -134,9 +148,18 @@ int runScore(const ScoreOptions& o) {
   // Live pacing builds lattices beside the loop; as fast as possible, inline and reproducible.
   // A replay hands each build over on the tick the recorded session did, live or not.
   haptics::ToolSettings tools = sessionTools(&scenario, organ.entry, o.realtime);
-  if (replayed) tools.handoverTicks = haptics::handoverTicks(replayed->samples);
+  if (replayed) tools.handoverTicks = handovers[0];
   const haptics::ServoSettings servo = sessionServo(mesh);
-  haptics::ServoLoop loop(*device, bvh, tools, servo);
+  std::unique_ptr<haptics::ServoLoop> loopOwner;
+  if (devices.size() == 1) {
+    loopOwner = std::make_unique<haptics::ServoLoop>(*devices[0], bvh, tools, servo);
+  } else {
+    haptics::ToolSettings right = tools;
+    if (replayed) right.handoverTicks = handovers[1];
+    loopOwner =
+        std::make_unique<haptics::ServoLoop>(*devices[0], *devices[1], bvh, tools, right, servo);
+  }
+  haptics::ServoLoop& loop = *loopOwner;
 
   data::SessionStart start;
   start.trainee = o.trainee;
@@ -144,7 +167,7 @@ int runScore(const ScoreOptions& o) {
   start.scenarioJson = data::scenarioJson(scenario);
   start.organ = organ.entry.name;
   start.organJson = organs::organEntryJson(organ.entry).dump();
-  start.device = "scripted: " + info.name;
+  start.device = (devices.size() > 1 ? "scripted, two hands: " : "scripted: ") + info.name;
   start.appVersion = PALPA_VERSION;
   json parameters = sessionParameters(organName, replayed ? replayed->source : o.source, info);
   parameters["input"] = input;
@@ -209,6 +232,8 @@ int runScore(const ScoreOptions& o) {
   // Key frames, from a replay of what was recorded: each build handed over on its recorded
   // tick, so the same as the run, with --realtime too.
   std::vector<std::string> keyFrames;
+  // A two-handed session's key frames follow its left hand.
+  const std::vector<core::ServoSample> leftSamples = haptics::handSamples(samples, 0);
   if (!o.images.empty() && !samples.empty()) {
     ReplaySource source;
     source.mesh = &mesh;
@@ -216,7 +241,7 @@ int runScore(const ScoreOptions& o) {
     source.tools = tools;
     source.servo = servo;
     source.device = info;
-    source.samples = &samples;
+    source.samples = &leftSamples;
     source.scenario = scenario.name;
     source.task = &scenario;
     ui::ViewOptions view = viewOptions(o.view);
@@ -274,8 +299,9 @@ int runScoreAll(const ScoreOptions& o) {
         const data::Scenario scenario =
             data::parseScenario(s.scenarioJson, "session " + std::to_string(s.id));
         const std::vector<core::ServoSample> samples = store.samples(s.id);
-        const std::vector<data::Metric> metrics = data::computeMetrics(samples, scenario);
+        std::vector<data::Metric> metrics = data::computeMetrics(samples, scenario);
         const data::Score score = data::scoreSession(metrics, scenario);
+        data::addHandScores(metrics, scenario);
         store.writeScore(s.id, metrics, score.total, data::scoreJson(score));
       } catch (const std::exception& e) {
         const std::lock_guard<std::mutex> lock(printMutex);

@@ -10,6 +10,7 @@ data::Score finishSession(data::SessionStore& store, std::int64_t session,
   const std::vector<core::ServoSample> samples = store.samples(session);
   metrics = data::computeMetrics(samples, scenario);
   const data::Score score = data::scoreSession(metrics, scenario);
+  data::addHandScores(metrics, scenario);
   store.writeScore(session, metrics, score.total, data::scoreJson(score));
   store.endSession(session, interrupted ? "interrupted" : lost ? "failed" : "completed");
   return score;

@@ -75,19 +75,27 @@ extern "C" void onTrainSignal(int) {
   g_stop.store(true);
 }
 
-// The window's pointer, onto the mouse stylus.
+// The window's pointer, onto the mouse stylus; with two (--device mouse,mouse), onto the
+// active one, Tab switching hands, so that one hand can hold a retraction (space toggles its
+// grasp) while the pointer works the other.
 class MouseInput final : public ui::PointerInput {
  public:
-  explicit MouseInput(haptics::MouseDevice& device) : m_device(device) {}
-  void moveBy(const Eigen::Vector3d& delta_mm) override { m_device.moveBy(delta_mm); }
+  explicit MouseInput(std::vector<haptics::MouseDevice*> devices) : m_devices(std::move(devices)) {}
+  void moveBy(const Eigen::Vector3d& delta_mm) override { active().moveBy(delta_mm); }
   void twistBy(const Eigen::Vector3d& axis, double angle_rad) override {
-    m_device.twistBy(axis, angle_rad);
+    active().twistBy(axis, angle_rad);
   }
-  void setGrasp(bool pressed) override { m_device.setGrasp(pressed); }
-  bool graspPressed() const override { return m_device.graspPressed(); }
+  void setGrasp(bool pressed) override { active().setGrasp(pressed); }
+  bool graspPressed() const override { return m_devices[m_active]->graspPressed(); }
+  void switchHand() override {
+    m_active = (m_active + 1) % m_devices.size();
+    std::printf("palpa train: the pointer drives the %s hand\n", m_active == 0 ? "left" : "right");
+  }
 
  private:
-  haptics::MouseDevice& m_device;
+  haptics::MouseDevice& active() { return *m_devices[m_active]; }
+  std::vector<haptics::MouseDevice*> m_devices;
+  std::size_t m_active = 0;
 };
 
 bool inContact(const core::ServoSample& s) {
@@ -133,20 +141,27 @@ int runTrain(const TrainOptions& o) {
   const core::TriangleMesh& mesh = organ.mesh.mesh;
   const core::MeshBvh bvh(mesh);
 
-  // The device: the mouse, a PHANToM through OpenHaptics, or a keyframe script.
-  std::unique_ptr<haptics::Device> device;
-  haptics::MouseDevice* mouse = nullptr;
+  // The devices, one per hand: the mouse, a PHANToM through OpenHaptics, or a keyframe script
+  // (two hands with "mouse,mouse" or a two-handed script).
+  std::vector<std::unique_ptr<haptics::Device>> devices;
+  std::vector<haptics::MouseDevice*> mice;
   std::uint64_t scriptTicks = 0;
   const Eigen::Vector3d lo = mesh.positions().rowwise().minCoeff();
   const Eigen::Vector3d hi = mesh.positions().rowwise().maxCoeff();
-  if (o.device == "mouse") {
-    const Eigen::Vector3d start(0.5 * (lo.x() + hi.x()), 0.5 * (lo.y() + hi.y()), hi.z() + 15.0);
-    auto m = std::make_unique<haptics::MouseDevice>(start, mouseDeviceInfo(mesh));
-    mouse = m.get();
-    device = std::move(m);
+  if (o.device == "mouse" || o.device == "mouse,mouse") {
+    // Above the organ's centre; two hands a quarter of its width either side.
+    const int hands = o.device == "mouse" ? 1 : 2;
+    for (int h = 0; h < hands; ++h) {
+      const double side = hands == 1 ? 0.0 : (h == 0 ? -0.25 : 0.25) * (hi.x() - lo.x());
+      const Eigen::Vector3d start(0.5 * (lo.x() + hi.x()) + side, 0.5 * (lo.y() + hi.y()),
+                                  hi.z() + 15.0);
+      auto m = std::make_unique<haptics::MouseDevice>(start, mouseDeviceInfo(mesh));
+      mice.push_back(m.get());
+      devices.push_back(std::move(m));
+    }
   } else if (o.device == "phantom") {
 #ifdef PALPA_HAVE_OPENHAPTICS
-    device = std::make_unique<haptics::OpenHapticsDevice>();
+    devices.push_back(std::make_unique<haptics::OpenHapticsDevice>());
 #else
     std::fprintf(stderr,
                  "palpa train: this build has no OpenHaptics (the HD SDK was not found when it "
@@ -160,17 +175,27 @@ int runTrain(const TrainOptions& o) {
       std::fprintf(stderr, "palpa train: --device script needs --script FILE or a scenario\n");
       return 2;
     }
-    const haptics::Trajectory trajectory = haptics::loadKeyframeScript(script);
-    scriptTicks = static_cast<std::uint64_t>(
-                      std::llround((trajectory.endTime() - trajectory.startTime()) / 1e-3)) +
-                  1;
-    device =
-        std::make_unique<haptics::ScriptedDevice>(trajectory, haptics::phantomPremium15_6Dof());
+    haptics::HandScripts hands = haptics::loadHandScripts(script);
+    std::vector<haptics::Trajectory> trajectories{std::move(hands.left)};
+    if (hands.right) trajectories.push_back(std::move(*hands.right));
+    for (haptics::Trajectory& trajectory : trajectories) {
+      scriptTicks = std::max<std::uint64_t>(
+          scriptTicks, static_cast<std::uint64_t>(
+                           std::llround((trajectory.endTime() - trajectory.startTime()) / 1e-3)) +
+                           1);
+      devices.push_back(std::make_unique<haptics::ScriptedDevice>(
+          std::move(trajectory), haptics::phantomPremium15_6Dof()));
+    }
   }
+  haptics::Device* device = devices[0].get();
   const haptics::ToolSettings tools =
       sessionTools(scenario ? &*scenario : nullptr, organ.entry, true);
   const haptics::ServoSettings servo = sessionServo(mesh);
-  haptics::ServoLoop loop(*device, bvh, tools, servo);
+  std::unique_ptr<haptics::ServoLoop> loopOwner =
+      devices.size() == 1 ? std::make_unique<haptics::ServoLoop>(*devices[0], bvh, tools, servo)
+                          : std::make_unique<haptics::ServoLoop>(*devices[0], *devices[1], bvh,
+                                                                 tools, tools, servo);
+  haptics::ServoLoop& loop = *loopOwner;
 
   ui::OrganView view(options);
   view.showLattice(o.view.lattice);
@@ -347,7 +372,7 @@ int runTrain(const TrainOptions& o) {
     hud.progress = progress;
     hud.scenario = scenario ? scenario->name : "";
     hud.tool = core::toolStateName(s.tool);
-    if (mouse != nullptr) hud.notice = ui::kTrainerControls;
+    if (!mice.empty()) hud.notice = ui::kTrainerControls;
     view.setHud(hud);
     const double elapsed = std::chrono::duration<double>(now - began).count();
     if (g_stop.load()) {
@@ -380,7 +405,7 @@ int runTrain(const TrainOptions& o) {
   std::signal(SIGTERM, onTrainSignal);
   loop.start();
   std::unique_ptr<MouseInput> input;
-  if (mouse != nullptr) input = std::make_unique<MouseInput>(*mouse);
+  if (!mice.empty()) input = std::make_unique<MouseInput>(mice);
   if (!o.offscreen) {
     if (input != nullptr) std::printf("%s\n", ui::kTrainerControls);
     ui::runTrainerWindow(view, input.get(), frame, o.fps);
@@ -474,8 +499,10 @@ Action addTrainCommand(CLI::App& app) {
       ->default_str("liver");
   addMeshSourceOptions(cmd, o->source);
   cmd->add_option("--device", o->device,
-                  "mouse, phantom (OpenHaptics), or script (plays --script or the scenario's)")
-      ->check(CLI::IsMember({"mouse", "phantom", "script"}))
+                  "mouse, phantom (OpenHaptics), or script (plays --script or the scenario's, "
+                  "one- or two-handed); two hands: mouse,mouse (Tab switches the hand the "
+                  "pointer drives)")
+      ->check(CLI::IsMember({"mouse", "phantom", "script", "mouse,mouse"}))
       ->default_str("mouse");
   cmd->add_option("--script", o->script, "JSON keyframes for --device script");
   cmd->add_option("--trainee", o->trainee, "record the session for this trainee");

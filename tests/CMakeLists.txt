@@ -53,14 +53,14 @@ target_sources(palpa_data_tests PRIVATE data/sample_spill_test.cpp)
 
 set(PALPA_TEST_LIBS palpa_organs)
 palpa_test(palpa_organs_tests organs/mesh_loader_test.cpp organs/surface_on_shared_meshes_test.cpp
-  organs/procedural_organs_test.cpp organs/mesh_repair_test.cpp)
+  organs/procedural_organs_test.cpp organs/mesh_repair_test.cpp organs/two_hands_test.cpp)
 # The format tests write their fixtures through VTK's writers and assimp's exporter.
 find_package(VTK REQUIRED COMPONENTS CommonCore CommonDataModel IOGeometry IOLegacy IOPLY IOXML)
 find_package(assimp 5 REQUIRED)
 target_sources(palpa_organs_tests PRIVATE organs/mesh_formats_test.cpp organs/organ_catalog_test.cpp
   organs/shared_mesh_repair_test.cpp)
 target_sources(palpa_organs_tests PRIVATE organs/fuzz_regressions_test.cpp)
-target_link_libraries(palpa_organs_tests PRIVATE ${VTK_LIBRARIES} assimp::assimp)
+target_link_libraries(palpa_organs_tests PRIVATE ${VTK_LIBRARIES} assimp::assimp palpa_haptics)
 vtk_module_autoinit(TARGETS palpa_organs_tests MODULES ${VTK_LIBRARIES})
 
 # The views need an X display: the tests start a private Xvfb when DISPLAY does not answer.

@@ -86,9 +86,7 @@ GraspStart Grasp::begin(const Pose& tip) {
   m_fingerOrientation = m_graspPose.orientation;
   m_tipStart = tip.position;
   m_solver = std::make_unique<LatticeSolver>(m_lattice, m_settings.solver);
-  const double E = m_settings.youngsModulus_kPa;
-  const double gamma = m_settings.bondFactor;
-  auto perArea = [this, gamma, E](int cell) { return gamma * E / m_lattice.cellSize(cell); };
+  auto perArea = [this](int cell) { return bondStiffnessPerArea(cell); };
   const TriangleMesh& mesh = m_bvh->mesh();
   // The support holds a graded lattice; the paper's holds itself at the region's faces.
   if (m_settings.support.below && m_settings.lattice.boundary == RegionBoundary::Graded) {
@@ -114,14 +112,7 @@ GraspStart Grasp::begin(const Pose& tip) {
     m_supportBond = SurfaceBond();
   }
   if (m_settings.grip == GripMode::Jaw) {
-    const double a = m_settings.jawRadius_mm - m_settings.bondEdgeCorrection * params.cellSize_mm;
-    const Eigen::Vector3d p0 = closest.point;
-    const Eigen::AlignedBox3d bounds(p0 - Eigen::Vector3d::Constant(a),
-                                     p0 + Eigen::Vector3d::Constant(a));
-    const SurfacePatch patch = surfacePatch(
-        mesh, [&](const Eigen::Vector3d& p) { return (p - p0).norm() <= a; }, bounds,
-        std::min(0.25 * a, params.cellSize_mm / 3.0));
-    m_gripBond = SurfaceBond(m_lattice, patch, perArea, p0);
+    m_gripBond = jawBond(closest.point, params.cellSize_mm);
     m_coupling = FingerCoupling();
   } else {
     m_gripBond = SurfaceBond();
@@ -146,6 +137,66 @@ GraspStart Grasp::begin(const Pose& tip) {
   start.build_ms =
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   return start;
+}
+
+double Grasp::bondStiffnessPerArea(int cell) const {
+  return m_settings.bondFactor * m_settings.youngsModulus_kPa / m_lattice.cellSize(cell);
+}
+
+SurfaceBond Grasp::jawBond(const Eigen::Vector3d& p0, double cellSize_mm) const {
+  auto perArea = [this](int cell) { return bondStiffnessPerArea(cell); };
+  const double a = m_settings.jawRadius_mm - m_settings.bondEdgeCorrection * cellSize_mm;
+  const Eigen::AlignedBox3d bounds(p0 - Eigen::Vector3d::Constant(a),
+                                   p0 + Eigen::Vector3d::Constant(a));
+  const SurfacePatch patch = surfacePatch(
+      m_bvh->mesh(), [&](const Eigen::Vector3d& p) { return (p - p0).norm() <= a; }, bounds,
+      std::min(0.25 * a, cellSize_mm / 3.0));
+  return SurfaceBond(m_lattice, patch, perArea, p0);
+}
+
+std::unique_ptr<SecondGrip> Grasp::makeSecondGrip(const Pose& tip) const {
+  if (m_state != GraspState::Holding || m_settings.grip != GripMode::Jaw) return nullptr;
+  const ClosestPoint closest = m_bvh->closestPoint(tip.position);
+  if (closest.triangle < 0 || !(closest.distance <= m_settings.captureDistance_mm)) {
+    return nullptr;
+  }
+  Eigen::Vector3d rst;
+  const int cell = m_lattice.locate(closest.point, rst);
+  if (cell < 0) return nullptr;  // outside this lattice: the hands do not share it
+  auto grip = std::make_unique<SecondGrip>();
+  // The edge correction by the cell the footprint lies in: away from the first grip the
+  // graded lattice is coarser than its level 0.
+  grip->bond = jawBond(closest.point, m_lattice.cellSize(cell));
+  if (grip->bond.empty()) return nullptr;
+  grip->graspPose.position = closest.point;
+  grip->graspPose.orientation = tip.orientation.normalized();
+  grip->tipStart = tip.position;
+  return grip;
+}
+
+void Grasp::attachSecondGrip(const SecondGrip* grip) noexcept {
+  m_second = grip;
+  m_solver->setSecondGrip(grip != nullptr ? &grip->bond : nullptr);
+}
+
+void Grasp::placeSecondGrip(const Pose& tip) noexcept {
+  if (m_second == nullptr || !tip.position.allFinite() || !tip.orientation.coeffs().allFinite()) {
+    return;  // a bad reading: the second jaws stay where they were
+  }
+  const Pose& rest = m_second->graspPose;
+  const Eigen::Quaterniond turn = tip.orientation * rest.orientation.conjugate();
+  m_solver->setSecondGripPose(rest.position + (tip.position - m_second->tipStart),
+                              turn.toRotationMatrix());
+}
+
+Wrench Grasp::secondGripWrench() const noexcept {
+  return m_second != nullptr ? m_solver->secondGripWrench() : Wrench{};
+}
+
+Wrench Grasp::supportWrench() const noexcept {
+  if (m_supportBond.empty()) return {};
+  return m_supportBond.wrench(m_solver->positions(), m_supportBond.referencePoint(),
+                              Eigen::Matrix3d::Identity());
 }
 
 double Grasp::gripStrain() const noexcept {

@@ -191,6 +191,7 @@ void LatticeSolver::rebuildDiagonal() noexcept {
     m_diagK.col(m_couplingNodes[c]).array() += m_couplingStiffness[c];
   }
   if (m_gripActive) m_grip->addDiagonal(m_diagK, m_gripScale);
+  if (m_second != nullptr) m_second->addDiagonal(m_diagK);
   if (m_support != nullptr) m_support->addDiagonal(m_diagK);
   // diag(T^T K T) without the cross terms between a hanging node's masters.
   for (const HangingNode& h : m_hanging) {
@@ -220,6 +221,24 @@ Wrench LatticeSolver::gripWrench() const noexcept {
   if (!m_gripActive) return {};
   const Wrench w = m_grip->wrench(m_x, m_gripCentre, m_gripRotation);
   return {m_gripScale * w.force, m_gripScale * w.torque};
+}
+
+void LatticeSolver::setSecondGrip(const SurfaceBond* grip) noexcept {
+  m_second = grip != nullptr && !grip->empty() ? grip : nullptr;
+  if (m_second != nullptr) m_secondCentre = m_second->referencePoint();
+  m_secondRotation.setIdentity();
+  rebuildDiagonal();
+}
+
+void LatticeSolver::setSecondGripPose(const Eigen::Vector3d& centre,
+                                      const Eigen::Matrix3d& rotation) noexcept {
+  m_secondCentre = centre;
+  m_secondRotation = rotation;
+}
+
+Wrench LatticeSolver::secondGripWrench() const noexcept {
+  if (m_second == nullptr) return {};
+  return m_second->wrench(m_x, m_secondCentre, m_secondRotation);
 }
 
 void LatticeSolver::setGripScale(double scale) noexcept {
@@ -340,6 +359,7 @@ void LatticeSolver::computeForces() noexcept {
     m_f.col(node) += m_couplingStiffness[c] * (m_anchors.col(c) - m_x.col(node));
   }
   if (m_gripActive) m_grip->addForces(m_x, m_gripCentre, m_gripRotation, m_f, m_gripScale);
+  if (m_second != nullptr) m_second->addForces(m_x, m_secondCentre, m_secondRotation, m_f);
   if (m_support != nullptr) {
     m_support->addForces(m_x, m_support->referencePoint(), Eigen::Matrix3d::Identity(), m_f);
   }
@@ -390,6 +410,7 @@ void LatticeSolver::applyStiffness(Eigen::Matrix3Xd& u, Eigen::Matrix3Xd& y) con
     y.col(node) += m_couplingStiffness[c] * u.col(node);
   }
   if (m_gripActive) m_grip->addProduct(u, y, m_gripScale);
+  if (m_second != nullptr) m_second->addProduct(u, y);
   if (m_support != nullptr) m_support->addProduct(u, y);
   restrict(y);
 }
@@ -604,6 +625,7 @@ double LatticeSolver::potentialEnergy() const noexcept {
               (m_anchors.col(c) - m_x.col(m_couplingNodes[c])).squaredNorm();
   }
   if (m_gripActive) energy += m_grip->energy(m_x, m_gripCentre, m_gripRotation, m_gripScale);
+  if (m_second != nullptr) energy += m_second->energy(m_x, m_secondCentre, m_secondRotation);
   if (m_support != nullptr) {
     energy += m_support->energy(m_x, m_support->referencePoint(), Eigen::Matrix3d::Identity());
   }

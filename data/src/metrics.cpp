@@ -184,7 +184,10 @@ std::vector<double> taskProgressSoFar(std::span<const ServoSample> samples,
   return progress;
 }
 
-std::vector<Metric> computeMetrics(std::span<const core::ServoSample> samples,
+namespace {
+
+// One hand's metrics, from its own samples in tick order.
+std::vector<Metric> oneHandMetrics(std::span<const core::ServoSample> samples,
                                    const Scenario& scenario) {
   const ScenarioTask& task = scenario.task;
 
@@ -258,6 +261,59 @@ std::vector<Metric> computeMetrics(std::span<const core::ServoSample> samples,
       {"rms_jerk_mmps3", rmsJerk(samples, samplingStep(samples)), "mm/s^3"},
       {"task_progress", samples.empty() ? 0.0 : taskProgressSoFar(samples, task).back(), "1"},
   };
+}
+
+// Both hands together: what adds up across hands is summed (travel, time and impulse above the
+// safe force, grasps), the rest is the worse hand's (the larger force, strain, jerk and time),
+// and the task is done by whichever hand did it (the larger progress, and the smaller economy
+// of the two: the pair moved no better than its worse hand).
+double together(const std::string& name, double left, double right) {
+  if (name == "path_length_mm" || name == "time_above_safe_s" ||
+      name == "force_time_above_safe_Ns" || name == "grasp_count") {
+    return left + right;
+  }
+  if (name == "economy_of_motion") return std::min(left, right);
+  return std::max(left, right);
+}
+
+}  // namespace
+
+const char* handPrefix(int hand) noexcept {
+  return hand == 0 ? "left_" : "right_";
+}
+
+std::vector<Metric> computeMetrics(std::span<const core::ServoSample> samples,
+                                   const Scenario& scenario) {
+  bool twoHanded = false;
+  for (const ServoSample& s : samples) twoHanded = twoHanded || s.hand != 0;
+  if (!twoHanded) return oneHandMetrics(samples, scenario);
+  std::vector<ServoSample> own[2];
+  for (const ServoSample& s : samples) {
+    if (s.hand < 2) own[s.hand].push_back(s);
+  }
+  const std::vector<Metric> left = oneHandMetrics(own[0], scenario);
+  const std::vector<Metric> right = oneHandMetrics(own[1], scenario);
+  std::vector<Metric> out;
+  for (std::size_t k = 0; k < left.size(); ++k) {
+    out.push_back(
+        {left[k].name, together(left[k].name, left[k].value, right[k].value), left[k].unit});
+  }
+  for (int hand = 0; hand < 2; ++hand) {
+    for (const Metric& m : hand == 0 ? left : right) {
+      out.push_back({handPrefix(hand) + m.name, m.value, m.unit});
+    }
+  }
+  return out;
+}
+
+std::vector<Metric> handMetrics(std::span<const Metric> metrics, int hand) {
+  const std::string prefix = handPrefix(hand);
+  std::vector<Metric> out;
+  for (const Metric& m : metrics) {
+    if (m.name.rfind(prefix, 0) == 0)
+      out.push_back({m.name.substr(prefix.size()), m.value, m.unit});
+  }
+  return out;
 }
 
 double metricValue(std::span<const Metric> metrics, const std::string& name) {

@@ -94,6 +94,17 @@ void Recorder::run() {
   }
 }
 
+namespace {
+
+// An event's detail, with the hand named for the right hand's (a one-handed session's details
+// are as they were).
+std::string handed(const core::ServoSample& s, std::string detail) {
+  if (s.hand == 0) return detail;
+  return detail.empty() ? "right hand" : "right hand: " + detail;
+}
+
+}  // namespace
+
 void Recorder::take(const core::ServoSample& s) {
   const std::int64_t t_us = microseconds(s.time_s);
   // Ticks count every servo period, so a jump means the ring was full and dropped samples.
@@ -110,16 +121,20 @@ void Recorder::take(const core::ServoSample& s) {
     if (bit == core::kGraspStarted || bit == core::kGraspEnded) {
       detail = "grasp " + std::to_string(s.graspId);
     }
-    m_pendingEvents.push_back({t_us, kind, std::move(detail)});
+    m_pendingEvents.push_back({t_us, kind, handed(s, std::move(detail))});
   }
-  // Safety bits hold while the condition lasts: an event where one begins.
-  const std::uint32_t before = m_haveLast ? m_last.safetyEvents : 0u;
+  // Safety bits hold while the condition lasts: an event where one begins, in each hand's own
+  // samples.
+  const int hand = std::min<int>(s.hand, core::kMaxHands - 1);
+  const std::uint32_t before = m_lastSafety[hand];
+  m_lastSafety[hand] = s.safetyEvents;
   const std::uint32_t rising = s.safetyEvents & ~before;
   if ((rising & core::kClamped) != 0) {
     // What the simulation asked for, beyond the clamp [N].
-    m_pendingEvents.push_back({t_us, "force_limit",
-                               "simulated " + fixed(1e-3 * norm3(s.simForce_mN), 3) +
-                                   " N clamped to " + fixed(1e-3 * norm3(s.force_mN), 3) + " N"});
+    m_pendingEvents.push_back(
+        {t_us, "force_limit",
+         handed(s, "simulated " + fixed(1e-3 * norm3(s.simForce_mN), 3) + " N clamped to " +
+                       fixed(1e-3 * norm3(s.force_mN), 3) + " N")});
   }
   std::string names;
   for (const auto& [bit, name] : core::kSafetyEventNames) {
@@ -128,7 +143,7 @@ void Recorder::take(const core::ServoSample& s) {
     if (!names.empty()) names += ",";
     names += name;
   }
-  if (!names.empty()) m_pendingEvents.push_back({t_us, "safety", std::move(names)});
+  if (!names.empty()) m_pendingEvents.push_back({t_us, "safety", handed(s, std::move(names))});
   m_pending.push_back(s);
   m_peak = std::max<std::uint64_t>(m_peak, m_pending.size());
   m_last = s;

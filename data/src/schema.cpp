@@ -96,7 +96,29 @@ CREATE INDEX scenarios_by_name ON scenarios (name);
 )sql";
 }
 
+// Version 4 -> 5: the samples of a two-handed session are one row per hand and tick, keyed
+// (session_id, tick, tool). SQLite cannot change a primary key in place, so the table is built
+// anew with every described column up to version 5, in their order, the rows copied over as
+// the left hand's (tool 0), and the old table dropped.
+std::string samplesRebuildSql() {
+  std::string columns, copied;
+  for (const SampleField& field : kSampleFields) {
+    if (field.since > 5) continue;
+    columns += std::string("  ") + field.column +
+               (field.kind == SampleKind::Real ? " REAL"
+                : field.since == 1             ? " INTEGER NOT NULL"
+                                               : " INTEGER NOT NULL DEFAULT 0") +
+               ",\n";
+    if (field.since < 5) copied += std::string(", ") + field.column;
+  }
+  return "CREATE TABLE samples_v5 (\n  session_id INTEGER NOT NULL REFERENCES sessions(id),\n" +
+         columns + "  PRIMARY KEY (session_id, tick, tool)\n) WITHOUT ROWID;\n" +
+         "INSERT INTO samples_v5 (session_id" + copied + ") SELECT session_id" + copied +
+         " FROM samples;\nDROP TABLE samples;\nALTER TABLE samples_v5 RENAME TO samples;\n";
+}
+
 std::string migrationSql(int version) {
+  if (version == 5) return samplesRebuildSql();
   std::string sql = version == 1 ? schemaV1Sql() : version == 2 ? schemaV2Sql() : "";
   if (version == 1) return sql;  // version 1's columns are in its table verbatim
   // A column added later may not be NOT NULL without a default: the old rows get 0 or NULL.

@@ -7,7 +7,7 @@ namespace palpa::data {
 class SqliteDb;
 
 // The schema version this build migrates to (PRAGMA user_version; 0 is an empty file).
-inline constexpr int kSchemaVersion = 4;
+inline constexpr int kSchemaVersion = 5;
 
 // Version 1 as it was first released: the historical starting point of the migrations, kept
 // verbatim (tests build a version-1 database from it).
@@ -16,8 +16,10 @@ const char* schemaV1Sql();
 // metrics gain a unit; indexes for the listings.
 const char* schemaV2Sql();
 // Step k (1..kSchemaVersion) of the migrations: version k's own SQL (v1, v2) and the sample
-// columns that version added (sample_fields.h, `since`); version 3 adds cg_iterations.
+// columns that version added (sample_fields.h, `since`); version 3 adds cg_iterations;
+// version 5 rebuilds the samples table keyed (session_id, tick, tool) (samplesRebuildSql).
 std::string migrationSql(int version);
+std::string samplesRebuildSql();
 
 // Brings the database from its user_version to kSchemaVersion, every step in one transaction.
 // Throws LoadError naming the file when the database is newer than this build.

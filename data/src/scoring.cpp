@@ -207,4 +207,13 @@ std::string scoreJson(const Score& score) {
       .dump();
 }
 
+void addHandScores(std::vector<Metric>& metrics, const Scenario& scenario) {
+  for (int hand = 0; hand < 2; ++hand) {
+    const std::vector<Metric> own = handMetrics(metrics, hand);
+    if (own.empty()) continue;
+    metrics.push_back(
+        {std::string(handPrefix(hand)) + "score", scoreSession(own, scenario).total, "points"});
+  }
+}
+
 }  // namespace palpa::data

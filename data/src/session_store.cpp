@@ -390,7 +390,7 @@ SessionInfo SessionStore::session(std::int64_t id) const {
 
 std::vector<core::ServoSample> SessionStore::samples(std::int64_t session) const {
   SqliteStatement query(m_impl->db, "SELECT " + sampleColumnList() +
-                                        " FROM samples WHERE session_id = ?1 ORDER BY tick");
+                                        " FROM samples WHERE session_id = ?1 ORDER BY tick, tool");
   query.bind(1, session);
   std::vector<core::ServoSample> out;
   while (query.step()) out.push_back(readSample(query));

@@ -17,11 +17,12 @@ constexpr double kPi = 3.14159265358979323846;
 
 class Builder {
  public:
-  explicit Builder(std::string name) : m_name(std::move(name)) {}
+  Builder(std::string name, std::string hand) : m_name(std::move(name)), m_hand(std::move(hand)) {}
 
   [[noreturn]] void fail(const std::string& problem) const {
     throw LoadError(m_name, 0,
-                    (m_step >= 0 ? "step " + std::to_string(m_step + 1) + ": " : "") + problem);
+                    (m_hand.empty() ? "" : m_hand + ": ") +
+                        (m_step >= 0 ? "step " + std::to_string(m_step + 1) + ": " : "") + problem);
   }
   void setStep(int step) { m_step = step; }
 
@@ -54,6 +55,7 @@ class Builder {
 
  private:
   std::string m_name;
+  std::string m_hand;
   int m_step = -1;
   TrajectorySample m_now;
   std::vector<TrajectorySample> m_rows;
@@ -79,19 +81,65 @@ const char* stepKind(const json& step) {
   return nullptr;
 }
 
-}  // namespace
-
-Trajectory parseKeyframeScript(const std::string& text, const std::string& name) {
-  json doc;
+json parseJson(const std::string& text, const std::string& name) {
   try {
-    doc = json::parse(text);
+    return json::parse(text);
   } catch (const json::parse_error& e) {
     const size_t end = std::min<size_t>(e.byte, text.size());
     const int line =
         1 + static_cast<int>(std::count(text.begin(), text.begin() + static_cast<long>(end), '\n'));
     throw LoadError(name, line, "not valid JSON");
   }
-  Builder b(name);
+}
+
+std::string readScript(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw LoadError(path, 0, "cannot open the keyframe script");
+  std::stringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+// One hand's keyframes; `hand` prefixes its errors ("right: step 2: ...") in a two-handed one.
+Trajectory parseHand(const json& doc, const std::string& name, const std::string& hand);
+
+}  // namespace
+
+Trajectory parseKeyframeScript(const std::string& text, const std::string& name) {
+  return parseHand(parseJson(text, name), name, "");
+}
+
+HandScripts parseHandScripts(const std::string& text, const std::string& name) {
+  const json doc = parseJson(text, name);
+  if (!doc.is_object() || (!doc.contains("left") && !doc.contains("right"))) {
+    return HandScripts{parseHand(doc, name, ""), std::nullopt};
+  }
+  for (const auto& [key, value] : doc.items()) {
+    if (key != "left" && key != "right") {
+      throw LoadError(name, 0, "'" + key + "': a two-handed script has only 'left' and 'right'");
+    }
+  }
+  for (const char* hand : {"left", "right"}) {
+    if (!doc.contains(hand)) {
+      throw LoadError(name, 0,
+                      std::string("a two-handed script needs both 'left' and 'right': '") + hand +
+                          "' is missing");
+    }
+  }
+  HandScripts out;
+  out.left = parseHand(doc["left"], name, "left");
+  out.right = parseHand(doc["right"], name, "right");
+  return out;
+}
+
+HandScripts loadHandScripts(const std::string& path) {
+  return parseHandScripts(readScript(path), path);
+}
+
+namespace {
+
+Trajectory parseHand(const json& doc, const std::string& name, const std::string& hand) {
+  Builder b(name, hand);
   if (!doc.is_object() || !doc.contains("steps") || !doc["steps"].is_array() ||
       doc["steps"].empty()) {
     b.fail("a keyframe script is an object with a non-empty 'steps' array");
@@ -176,12 +224,10 @@ Trajectory parseKeyframeScript(const std::string& text, const std::string& name)
   return Trajectory::fromRows(std::move(b.rows()), name);
 }
 
+}  // namespace
+
 Trajectory loadKeyframeScript(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw LoadError(path, 0, "cannot open the keyframe script");
-  std::stringstream text;
-  text << in.rdbuf();
-  return parseKeyframeScript(text.str(), path);
+  return parseKeyframeScript(readScript(path), path);
 }
 
 }  // namespace palpa::haptics

@@ -27,11 +27,13 @@ std::vector<CapturedFrame> captureReplay(const core::MeshBvh& bvh, ToolSettings 
   // for a recording made offline, 1-5 ticks later for a live one. So the replay meets the same
   // lattice on the same tick.
   tools.buildBeside = false;
-  tools.handoverTicks = handoverTicks(samples);
+  // A two-handed session's review follows its left hand.
+  const std::vector<ServoSample> left = handSamples(samples, 0);
+  tools.handoverTicks = handoverTicks(left);
   ServoSettings settings = servo;
   // Drained every tick, so a few slots do; the default's 65 s of samples would be ~13 MB.
   settings.ringCapacity = 16;
-  ReplayDevice device(samples, info);
+  ReplayDevice device(left, info);
   ServoLoop loop(device, bvh, tools, settings);
 
   // The model of the grasp being simulated, fetched once when it is handed over: a later build

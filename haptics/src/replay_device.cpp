@@ -1,5 +1,7 @@
 #include "palpa/haptics/replay_device.h"
 
+#include <algorithm>
+
 namespace palpa::haptics {
 namespace {
 
@@ -35,6 +37,20 @@ bool ReplayDevice::read(DeviceState& out) noexcept {
                                : Eigen::Vector3d::Zero();
   if (m_next < m_samples.size()) ++m_next;
   return true;
+}
+
+int handCount(std::span<const ServoSample> samples) noexcept {
+  int hands = 1;
+  for (const ServoSample& s : samples) hands = std::max(hands, static_cast<int>(s.hand) + 1);
+  return hands;
+}
+
+std::vector<ServoSample> handSamples(std::span<const ServoSample> samples, int hand) {
+  std::vector<ServoSample> out;
+  for (const ServoSample& s : samples) {
+    if (s.hand == hand) out.push_back(s);
+  }
+  return out;
 }
 
 }  // namespace palpa::haptics

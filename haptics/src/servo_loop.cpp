@@ -60,13 +60,29 @@ SafetyLimits placedLimits(const DeviceInfo& info, const Eigen::Vector3d& origin_
 
 }  // namespace
 
+ServoLoop::Hand::Hand(Device& d, const core::MeshBvh& bvh, const ToolSettings& t,
+                      const ServoSettings& settings)
+    : device(d),
+      tools(bvh, fitToLoop(t, d.info(), settings.period_s)),
+      safety(placedLimits(d.info(), settings.deviceOrigin_mm)) {}
+
 ServoLoop::ServoLoop(Device& device, const core::MeshBvh& bvh, const ToolSettings& tools,
                      const ServoSettings& settings)
-    : m_device(device),
-      m_settings(checked(settings)),
-      m_tools(bvh, fitToLoop(tools, device.info(), m_settings.period_s)),
-      m_safety(placedLimits(device.info(), settings.deviceOrigin_mm)),
-      m_samples(settings.ringCapacity) {
+    : m_settings(checked(settings)), m_samples(settings.ringCapacity) {
+  m_hands[0] = std::make_unique<Hand>(device, bvh, tools, m_settings);
+  allocateSnapshots(tools, bvh);
+}
+
+ServoLoop::ServoLoop(Device& left, Device& right, const core::MeshBvh& bvh,
+                     const ToolSettings& leftTools, const ToolSettings& rightTools,
+                     const ServoSettings& settings)
+    : m_settings(checked(settings)), m_handCount(2), m_samples(settings.ringCapacity) {
+  m_hands[0] = std::make_unique<Hand>(left, bvh, leftTools, m_settings);
+  m_hands[1] = std::make_unique<Hand>(right, bvh, rightTools, m_settings);
+  allocateSnapshots(leftTools, bvh);
+}
+
+void ServoLoop::allocateSnapshots(const ToolSettings& tools, const core::MeshBvh& bvh) {
   for (int i = 0; i < 3; ++i) {
     m_lattice.slot(i).positions.setZero(3, maxNodes(tools.grasp, bvh));
   }
@@ -79,7 +95,7 @@ ServoLoop::~ServoLoop() {
 void ServoLoop::start() {
   if (m_running.exchange(true)) return;
   try {
-    m_deviceClock = m_device.startServo(&ServoLoop::deviceTick, this);
+    m_deviceClock = m_hands[0]->device.startServo(&ServoLoop::deviceTick, this);
     if (!m_deviceClock) m_thread = std::thread([this] { run(); });
   } catch (...) {
     m_running.store(false);
@@ -90,7 +106,7 @@ void ServoLoop::start() {
 void ServoLoop::stop() noexcept {
   if (!m_running.exchange(false)) return;
   if (m_deviceClock) {
-    m_device.stopServo();
+    m_hands[0]->device.stopServo();
   } else if (m_thread.joinable()) {
     m_thread.join();
   }
@@ -126,6 +142,105 @@ void ServoLoop::run() {
   }
 }
 
+void ServoLoop::act(Hand& hand, double dt) noexcept {
+  hand.tool = hand.tools.update(hand.state);
+  if (!hand.read) hand.tool.events |= kDeviceUnread;
+  // A grasp may start with the tissue already stretched; a probe's force starts from zero.
+  if ((hand.tool.events & kGraspStarted) != 0) hand.safety.startRamp();
+  hand.safe =
+      hand.safety.filter(hand.state.pose, hand.tool.wrench, hand.tool.fresh && hand.read, dt);
+  hand.device.setWrench(hand.safe.wrench);
+}
+
+void ServoLoop::joinOrLeave(int index) noexcept {
+  Hand& hand = *m_hands[index];
+  ToolMachine& other = m_hands[1 - index]->tools;
+  core::Grasp* shared = other.grasp();
+  const bool held = other.state() == ToolState::Grasping && shared != nullptr;
+  const bool button = hand.state.grasp() && hand.tools.settings().mode != ToolMode::Probe;
+  hand.tool = ToolOutput{};
+  if (hand.joined) {
+    if (button && held && hand.read) {
+      shared->placeSecondGrip(hand.state.pose);
+      return;
+    }
+    // Let go, or the lattice's own hand did: the jaws leave the solve.
+    if (shared != nullptr) shared->attachSecondGrip(nullptr);
+    hand.joined = false;
+    hand.tool.events |= kGraspEnded;
+    return;
+  }
+  const ToolState own = hand.tools.state();
+  const bool pressed = button && !hand.buttonWas;
+  if (!pressed || !held || shared->secondGrip() != nullptr ||
+      (own != ToolState::Free && own != ToolState::Relaxing)) {
+    return;
+  }
+  // Set-up on the joining tick: the footprint's bond in the other's lattice.
+  try {
+    hand.second = shared->makeSecondGrip(hand.state.pose);
+  } catch (...) {
+    hand.second.reset();
+  }
+  if (hand.second == nullptr) return;  // out of reach: the hand's own tools take the press
+  shared->attachSecondGrip(hand.second.get());
+  shared->placeSecondGrip(hand.state.pose);
+  hand.joined = true;
+  hand.tool.events |= kGraspStarted;
+  hand.safety.startRamp();
+}
+
+void ServoLoop::actJoined(Hand& hand, double dt) noexcept {
+  const core::Grasp* shared = m_hands[&hand == m_hands[0].get() ? 1 : 0]->tools.grasp();
+  if (hand.joined && shared != nullptr) {
+    hand.tool.wrench = shared->secondGripWrench();
+    hand.tool.fresh = shared->lastStepStatus() == core::StepStatus::Ok ||
+                      shared->lastStepStatus() == core::StepStatus::NotConverged;
+  }
+  if (!hand.read) hand.tool.events |= kDeviceUnread;
+  hand.safe =
+      hand.safety.filter(hand.state.pose, hand.tool.wrench, hand.tool.fresh && hand.read, dt);
+  hand.device.setWrench(hand.safe.wrench);
+}
+
+void ServoLoop::fillSample(const Hand& hand, int index, std::uint64_t tickIndex,
+                           ServoSample& sample) const noexcept {
+  const DeviceState& state = hand.state;
+  const ToolMachine& tools = hand.tools;
+  sample.tick = tickIndex;
+  sample.hand = static_cast<std::uint8_t>(index);
+  sample.time_s = state.time_s;
+  copy3(state.pose.position, sample.position_mm);
+  sample.orientation[0] = state.pose.orientation.w();
+  sample.orientation[1] = state.pose.orientation.x();
+  sample.orientation[2] = state.pose.orientation.y();
+  sample.orientation[3] = state.pose.orientation.z();
+  sample.buttons = state.buttons;
+  copy3(hand.safe.wrench.force, sample.force_mN);
+  copy3(hand.safe.wrench.torque, sample.torque_mNmm);
+  copy3(hand.tool.wrench.force, sample.simForce_mN);
+  copy3(hand.tool.wrench.torque, sample.simTorque_mNmm);
+  sample.tool = tools.state();
+  sample.toolEvents = hand.tool.events;
+  sample.safetyEvents = hand.safe.events;
+  sample.graspId = tools.graspId();
+  const core::Grasp* grasp = tools.grasp();
+  copy3(tools.proxy(), sample.contact_mm);
+  if (hand.joined) {
+    // Holding the other hand's lattice: its id, strain and solve are this hand's too.
+    const ToolMachine& other = m_hands[1 - index]->tools;
+    grasp = other.grasp();
+    sample.tool = ToolState::Grasping;
+    sample.graspId = other.graspId();
+    copy3(state.pose.position, sample.contact_mm);
+  }
+  if (grasp != nullptr) sample.maxStrain = grasp->gripStrain();
+  // Only a tick that stepped has iterations of its own (a bad pose skips the step).
+  if (grasp != nullptr && hand.tool.stepped) {
+    sample.cgIterations = static_cast<std::uint32_t>(grasp->lastStep().iterations);
+  }
+}
+
 void ServoLoop::tick() noexcept {
   const std::int64_t start = nowNs();
   const double period_us =
@@ -134,18 +249,33 @@ void ServoLoop::tick() noexcept {
   m_lastStart_ns = start;
   const double dt = m_settings.period_s;
 
-  const bool read = m_device.read(m_state);
-  if (!read) m_unread.fetch_add(1, std::memory_order_relaxed);
-  ToolOutput tool = m_tools.update(m_state);
-  if (!read) tool.events |= kDeviceUnread;
-  // A grasp may start with the tissue already stretched; a probe's force starts from zero.
-  if ((tool.events & kGraspStarted) != 0) m_safety.startRamp();
-  const SafetyOutput safe = m_safety.filter(m_state.pose, tool.wrench, tool.fresh && read, dt);
-  m_device.setWrench(safe.wrench);
+  for (int h = 0; h < m_handCount; ++h) {
+    Hand& hand = *m_hands[h];
+    hand.read = hand.device.read(hand.state);
+    if (!hand.read) m_unread.fetch_add(1, std::memory_order_relaxed);
+  }
+  // A hand whose jaws hold the other's lattice sits its tools out: the other's step solves for
+  // both grips, and its wrench is read after.
+  bool joined[kMaxHands] = {};
+  for (int h = 0; h < m_handCount && m_handCount > 1; ++h) {
+    joinOrLeave(h);
+    joined[h] = m_hands[h]->joined || (m_hands[h]->tool.events & kGraspEnded) != 0;
+  }
+  for (int h = 0; h < m_handCount; ++h) {
+    if (!joined[h]) act(*m_hands[h], dt);
+  }
+  for (int h = 0; h < m_handCount; ++h) {
+    Hand& hand = *m_hands[h];
+    if (joined[h]) actJoined(hand, dt);
+    hand.buttonWas = hand.state.grasp();
+  }
 
   const std::uint64_t tickIndex = m_ticks.load(std::memory_order_relaxed);
-  const core::Grasp* grasp = m_tools.grasp();
-  const std::uint64_t graspId = m_tools.graspId();
+  // The render side follows one lattice: the left hand's, else the right's.
+  const ToolMachine* shown = &m_hands[0]->tools;
+  if (shown->grasp() == nullptr && m_handCount > 1) shown = &m_hands[1]->tools;
+  const core::Grasp* grasp = shown->grasp();
+  const std::uint64_t graspId = shown->graspId();
   if (grasp != nullptr || m_publishedGrasp != 0) {
     core::LatticeSnapshot& snapshot = m_lattice.back();
     if (grasp != nullptr && grasp->lattice().nodeCount() <= snapshot.positions.cols()) {
@@ -159,37 +289,20 @@ void ServoLoop::tick() noexcept {
     m_publishedGrasp = graspId;
   }
 
-  ServoSample sample;
-  sample.tick = tickIndex;
-  sample.time_s = m_state.time_s;
-  copy3(m_state.pose.position, sample.position_mm);
-  sample.orientation[0] = m_state.pose.orientation.w();
-  sample.orientation[1] = m_state.pose.orientation.x();
-  sample.orientation[2] = m_state.pose.orientation.y();
-  sample.orientation[3] = m_state.pose.orientation.z();
-  sample.buttons = m_state.buttons;
-  copy3(safe.wrench.force, sample.force_mN);
-  copy3(safe.wrench.torque, sample.torque_mNmm);
-  copy3(tool.wrench.force, sample.simForce_mN);
-  copy3(tool.wrench.torque, sample.simTorque_mNmm);
-  sample.tool = m_tools.state();
-  sample.toolEvents = tool.events;
-  sample.safetyEvents = safe.events;
-  sample.graspId = graspId;
-  if (grasp != nullptr) sample.maxStrain = grasp->gripStrain();
-  copy3(m_tools.proxy(), sample.contact_mm);
-  // Only a tick that stepped has iterations of its own (a bad pose skips the step).
-  if (grasp != nullptr && tool.stepped) {
-    sample.cgIterations = static_cast<std::uint32_t>(grasp->lastStep().iterations);
-  }
+  ServoSample samples[kMaxHands];
+  for (int h = 0; h < m_handCount; ++h) fillSample(*m_hands[h], h, tickIndex, samples[h]);
   const std::int64_t end = nowNs();
-  sample.busy_us = static_cast<float>(1e-3 * static_cast<double>(end - start));
-  sample.period_us = static_cast<float>(period_us);
-  m_busy.add(sample.busy_us);
-  // A plain copy into the producer's own slot and an index swap: no allocation, no wait.
-  m_latestSample.back() = sample;
+  for (int h = 0; h < m_handCount; ++h) {
+    ServoSample& sample = samples[h];
+    sample.busy_us = static_cast<float>(1e-3 * static_cast<double>(end - start));
+    sample.period_us = static_cast<float>(period_us);
+  }
+  m_busy.add(samples[0].busy_us);
+  // A plain copy into the producer's own slot and an index swap: no allocation, no wait. The
+  // HUD's newest sample is the left hand's.
+  m_latestSample.back() = samples[0];
   m_latestSample.publish();
-  m_samples.push(sample);
+  for (int h = 0; h < m_handCount; ++h) m_samples.push(samples[h]);
   m_ticks.store(tickIndex + 1, std::memory_order_relaxed);
 }
 

@@ -3,8 +3,10 @@
 // under load is `palpa servo-check --render`.
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
 #include <chrono>
 #include <thread>
+#include <vector>
 
 #include "palpa/core/procedural_shapes.h"
 #include "palpa/haptics/servo_loop.h"
@@ -88,6 +90,87 @@ void BM_TickProbing(benchmark::State& state) {
   state.counters["probing"] = loop.tools().state() == ToolState::Probing;
 }
 BENCHMARK(BM_TickProbing);
+
+// The tissue model on the sphere, as `palpa simulate --organ sphere` grasps it: the 5 mm jaw
+// bonded to a graded lattice that covers the organ, glued below z = -40.
+ToolSettings tissueTools() {
+  ToolSettings t = inlineTools(ToolMode::Grasp);
+  core::applyModel(core::GraspModel::Tissue, core::kTissuePoissonRatio, t.grasp);
+  t.grasp.support = {true, -40.0};
+  return t;
+}
+
+// The ticks' own work (busy_us of the left hand's samples: the whole tick) as percentiles.
+void tickPercentiles(benchmark::State& state, std::vector<float>& busy_us) {
+  if (busy_us.empty()) return;
+  std::sort(busy_us.begin(), busy_us.end());
+  auto at = [&](double q) {
+    return static_cast<double>(busy_us[static_cast<std::size_t>(q * (busy_us.size() - 1))]);
+  };
+  state.counters["p50_us"] = at(0.5);
+  state.counters["p99_us"] = at(0.99);
+  state.counters["max_us"] = static_cast<double>(busy_us.back());
+}
+
+// Runs the ticks, keeping each tick's busy_us from the left hand's samples (the first of each
+// tick's samples; the right's carries the same).
+void timeTicks(benchmark::State& state, ServoLoop& loop) {
+  std::vector<float> busy;
+  busy.reserve(1 << 20);
+  ServoSample sink[512];
+  auto drain = [&] {
+    const std::size_t n = loop.samples().pop(sink, 512);
+    for (std::size_t k = 0; k < n; ++k) {
+      if (sink[k].hand == 0 && busy.size() < busy.capacity()) busy.push_back(sink[k].busy_us);
+    }
+  };
+  drain();
+  std::size_t n = 0;
+  for (auto _ : state) {
+    loop.tick();
+    if (++n % 128 == 0) drain();
+  }
+  drain();
+  tickPercentiles(state, busy);
+}
+
+// One hand holding a tissue-model grasp pulled 5 mm: the reference for the two hands below.
+void BM_TickGraspingTissueModel(benchmark::State& state) {
+  Scene scene;
+  FixedDevice device;
+  device.state.pose.position = Eigen::Vector3d(-15.0, 0.0, 43.0);
+  device.state.buttons = 1;
+  ServoLoop loop(device, scene.bvh, tissueTools());
+  loop.tick();
+  device.state.pose.position.z() += 5.0;
+  for (int k = 0; k < 200; ++k) loop.tick();
+  timeTicks(state, loop);
+  state.counters["grasping"] = loop.tools().state() == ToolState::Grasping;
+}
+BENCHMARK(BM_TickGraspingTissueModel);
+
+// Two hands on one shared lattice: the left grasps at x = -15 mm and lifts 5 mm, the right's
+// jaws join its lattice at x = +15 mm and pull 5 mm up and out; both bonds in one solve.
+void BM_TickTwoHandsSharedLattice(benchmark::State& state) {
+  Scene scene;
+  FixedDevice left, right;
+  left.state.pose.position = Eigen::Vector3d(-15.0, 0.0, 43.0);
+  left.state.buttons = 1;
+  right.state.pose.position = Eigen::Vector3d(15.0, 0.0, 43.0);
+  const ToolSettings tools = tissueTools();
+  ServoLoop loop(left, right, scene.bvh, tools, tools);
+  loop.tick();  // the left grasps (an inline build)
+  right.state.buttons = 1;
+  loop.tick();  // the right joins
+  left.state.pose.position.z() += 5.0;
+  right.state.pose.position += Eigen::Vector3d(3.5, 0.0, 3.5);
+  for (int k = 0; k < 200; ++k) loop.tick();
+  timeTicks(state, loop);
+  state.counters["shared"] = loop.tools(0).state() == ToolState::Grasping &&
+                             loop.tools(1).state() == ToolState::Free &&
+                             loop.tools(0).grasp()->secondGrip() != nullptr;
+}
+BENCHMARK(BM_TickTwoHandsSharedLattice);
 
 // From the button closing to the lattice being handed over by the builder thread, ticking
 // every 50 us: the wall time a grasp waits, not the servo thread's work.

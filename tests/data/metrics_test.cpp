@@ -98,6 +98,49 @@ TEST(MetricsTest, StraightPullAtConstantSpeed) {
   EXPECT_LT(metricValue(m, "rms_jerk_mmps3"), 1e-6);
 }
 
+// Two hands: the left pulls the task's 20 mm from the target with 1.5 N, the right pulls
+// 10 mm elsewhere with 3 N. Each hand's metrics are its own; together, the travel and the
+// grasps add up and the force is the harder hand's; the task is the left's.
+TEST(MetricsTest, TwoHandsHaveMetricsAndScoresPerHandAndTogether) {
+  std::vector<ServoSample> left, right;
+  appendPull(left, Eigen::Vector3d(0, 0, 45), Eigen::Vector3d(0, 0, 0.02), 1000);
+  appendPull(right, Eigen::Vector3d(30, 0, 40), Eigen::Vector3d(0, 0, 0.01), 1000);
+  std::vector<ServoSample> both;
+  for (std::size_t k = 0; k < left.size(); ++k) {
+    setForce(left[k], Eigen::Vector3d(0, 0, -1500));
+    setForce(right[k], Eigen::Vector3d(0, 0, -3000));
+    right[k].hand = 1;
+    both.push_back(left[k]);
+    both.push_back(right[k]);
+  }
+  const Scenario scenario = retractScenario();
+  std::vector<Metric> m = computeMetrics(both, scenario);
+  EXPECT_NEAR(metricValue(m, "left_path_length_mm"), 20.0, 1e-9);
+  EXPECT_NEAR(metricValue(m, "right_path_length_mm"), 10.0, 1e-9);
+  EXPECT_NEAR(metricValue(m, "path_length_mm"), 30.0, 1e-9);
+  EXPECT_EQ(metricValue(m, "grasp_count"), 2.0);
+  EXPECT_NEAR(metricValue(m, "left_peak_force_N"), 1.5, 1e-12);
+  EXPECT_NEAR(metricValue(m, "peak_force_N"), 3.0, 1e-12);
+  EXPECT_NEAR(metricValue(m, "right_time_above_safe_s"), metricValue(m, "time_above_safe_s"),
+              1e-12);
+  EXPECT_GT(metricValue(m, "right_time_above_safe_s"), 0.9);
+  EXPECT_NEAR(metricValue(m, "left_task_progress"), 1.0, 1e-9);
+  EXPECT_NEAR(metricValue(m, "task_progress"), 1.0, 1e-9);
+  // The left's own metrics are what a one-handed session of its samples gives.
+  const std::vector<Metric> alone = computeMetrics(left, scenario);
+  const std::vector<Metric> own = handMetrics(m, 0);
+  ASSERT_EQ(own.size(), alone.size());
+  for (std::size_t k = 0; k < own.size(); ++k) {
+    EXPECT_EQ(own[k].name, alone[k].name);
+    EXPECT_EQ(own[k].value, alone[k].value) << own[k].name;
+  }
+  EXPECT_TRUE(handMetrics(alone, 0).empty());  // a one-handed session has no hands' metrics
+  // Scores per hand: the careful left scores more than the right, held over the safe force.
+  addHandScores(m, scenario);
+  EXPECT_EQ(metricValue(m, "left_score"), scoreSession(alone, scenario).total);
+  EXPECT_GT(metricValue(m, "left_score"), metricValue(m, "right_score"));
+}
+
 TEST(MetricsTest, ProgressSoFarFollowsTheBestGraspTickByTick) {
   // A 10 mm pull from the target (half the task), a 30 mm pull from 15 mm beside it (outside
   // the tolerance: none), then a 16 mm pull back at the target: 0.5, held, then 0.8.

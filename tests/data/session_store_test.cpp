@@ -160,7 +160,7 @@ TEST(SessionStore, MigratesAVersion2DatabaseAddingTheSampleColumns) {
   SessionStore store(path);
   {
     RawDb db(path);
-    EXPECT_EQ(db.integer("PRAGMA user_version"), 4);
+    EXPECT_EQ(db.integer("PRAGMA user_version"), kSchemaVersion);
     EXPECT_TRUE(hasColumn(db, "samples", "cg_iterations"));
     EXPECT_EQ(db.text("PRAGMA integrity_check"), "ok");
   }
@@ -178,6 +178,56 @@ TEST(SessionStore, MigratesAVersion2DatabaseAddingTheSampleColumns) {
   ASSERT_EQ(after.size(), 2u);
   EXPECT_EQ(after[1].cgIterations, 63u);
   EXPECT_EQ(store.session(1).samples, 2);
+}
+
+// Version 5 keys the samples by (session, tick, tool): a version-4 file's rows become the
+// left hand's, and a two-handed session stores both hands' samples of a tick.
+TEST(SessionStore, MigratesAVersion4DatabaseToSamplesKeyedByTool) {
+  TempDir dir;
+  const std::string path = dir.file("v4.db");
+  {
+    RawDb db(path);
+    for (int version = 1; version <= 4; ++version) db.exec(migrationSql(version));
+    db.exec("PRAGMA user_version = 4");
+    db.exec("INSERT INTO trainees (id, name, created) VALUES (1, 'Ada', '2025-01-02T03:04:05Z')");
+    db.exec("INSERT INTO organs (id, name, parameters) VALUES (1, 'liver', '{}')");
+    db.exec(
+        "INSERT INTO sessions (id, trainee_id, organ_id, device, app_version, parameters, "
+        "started, ended, status, sample_count) VALUES (1, 1, 1, 'touch', '0.1.0', '{}', "
+        "'2025-01-02T03:04:06Z', '2025-01-02T03:05:06Z', 'completed', 1)");
+    db.exec(
+        "INSERT INTO samples (session_id, tick, buttons, fx_mN, tool_state, tool_events, "
+        "safety_events, grasp_id, grip_mN) VALUES (1, 41, 1, -123.5, 2, 0, 0, 7, 250.0)");
+    EXPECT_FALSE(hasColumn(db, "samples", "tool"));
+  }
+  SessionStore store(path);
+  {
+    RawDb db(path);
+    EXPECT_EQ(db.integer("PRAGMA user_version"), 5);
+    EXPECT_EQ(sampleColumnsOf(db), describedColumns(5));
+    EXPECT_NE(db.text("SELECT sql FROM sqlite_master WHERE name = 'samples'")
+                  .find("PRIMARY KEY (session_id, tick, tool)"),
+              std::string::npos);
+    EXPECT_EQ(db.text("PRAGMA integrity_check"), "ok");
+    EXPECT_EQ(db.text("PRAGMA foreign_key_check"), "");
+  }
+  const std::vector<core::ServoSample> before = store.samples(1);
+  ASSERT_EQ(before.size(), 1u);
+  EXPECT_EQ(before[0].hand, 0);
+  EXPECT_EQ(before[0].force_mN[0], -123.5);
+  EXPECT_EQ(before[0].grip_mN, 250.0);
+  // Both hands at tick 42, the right's given first: read back in (tick, tool) order.
+  core::ServoSample right = sampleAt(42), left = sampleAt(42);
+  right.hand = 1;
+  right.force_mN[0] = 9.0;
+  const core::ServoSample pair[2] = {right, left};
+  store.appendSamples(1, pair);
+  const std::vector<core::ServoSample> after = store.samples(1);
+  ASSERT_EQ(after.size(), 3u);
+  EXPECT_EQ(after[1].tick, 42u);
+  EXPECT_EQ(after[1].hand, 0);
+  EXPECT_EQ(after[2].hand, 1);
+  EXPECT_EQ(after[2].force_mN[0], 9.0);
 }
 
 TEST(SessionStore, MigratesAVersion1DatabaseKeepingItsRows) {

@@ -124,6 +124,45 @@ TEST(KeyframeScript, BadScriptsNameTheStepAndField) {
               "not a unit quaternion");
 }
 
+TEST(KeyframeScript, ATwoHandedScriptGivesEachHandItsOwnKeyframesOnOneClock) {
+  const std::string two = std::string(R"({"left": )") + kScript +
+                          R"(, "right": {"start": {"position_mm": [40, 0, 80]},
+      "steps": [{"hold_s": 0.3}, {"move_mm": [0, 0, -30], "over_s": 0.4}]}})";
+  const HandScripts hands = parseHandScripts(two, "two.json");
+  ASSERT_TRUE(hands.right.has_value());
+  EXPECT_NEAR(hands.left.endTime(), 2.702, 1e-12);  // as the one-handed script alone
+  EXPECT_NEAR(hands.right->endTime(), 0.7, 1e-12);
+  EXPECT_TRUE(hands.left.sample(0.201).button);
+  EXPECT_NEAR((hands.right->sample(0.5).pose.position - Eigen::Vector3d(40, 0, 65)).norm(), 0.0,
+              1e-12);
+  EXPECT_FALSE(hands.right->sample(0.5).button);
+  // A one-handed script is the left hand's alone.
+  const HandScripts one = parseHandScripts(kScript, "one.json");
+  EXPECT_FALSE(one.right.has_value());
+  EXPECT_NEAR(one.left.endTime(), 2.702, 1e-12);
+}
+
+TEST(KeyframeScript, BadTwoHandedScriptsNameTheHandAndStep) {
+  auto problem = [](const std::string& text) {
+    try {
+      parseHandScripts(text, "two.json");
+    } catch (const LoadError& e) {
+      EXPECT_EQ(e.file(), "two.json");
+      return std::string(e.what());
+    }
+    return std::string("accepted");
+  };
+  const std::string ok = R"({"steps": [{"hold_s": 1}]})";
+  EXPECT_NE(problem(R"({"left": )" + ok + R"(, "right": {"steps": [{"hold_s": 1},
+      {"move_mm": [0, 0], "over_s": 1}]}})")
+                .find("right: step 2: 'move_mm' must be three numbers"),
+            std::string::npos);
+  EXPECT_NE(problem(R"({"left": )" + ok + "}").find("'right' is missing"), std::string::npos);
+  EXPECT_NE(problem(R"({"left": )" + ok + R"(, "right": )" + ok + R"(, "middle": )" + ok + "}")
+                .find("'middle': a two-handed script has only 'left' and 'right'"),
+            std::string::npos);
+}
+
 TEST(KeyframeScript, MissingFileIsNamed) {
   try {
     loadKeyframeScript("/nonexistent/script.json");

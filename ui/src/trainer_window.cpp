@@ -114,6 +114,8 @@ void TrainerStyle::OnKeyPress() {
       GetInteractor()->GetKeySym() != nullptr ? GetInteractor()->GetKeySym() : "";
   if (key == "space" && m_input != nullptr) {
     m_input->setGrasp(!m_input->graspPressed());
+  } else if (key == "Tab" && m_input != nullptr) {
+    m_input->switchHand();
   } else if (key == "l" && m_view != nullptr) {
     m_view->showLattice(!m_view->latticeShown());
   } else if (key == "r" && m_view != nullptr) {

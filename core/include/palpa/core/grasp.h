@@ -116,6 +116,16 @@ struct GraspStart {
   double build_ms = 0.0;  // nearest point, walk, cells, springs, solver set-up
 };
 
+// A second hand's jaws on a grasp's lattice (two hands on one organ): their footprint bonded
+// through the same cells as the first hand's, so that both act in one solve and each hand
+// feels what the other does to the tissue. The finger pose at time t is
+// (p0 + tip(t) - tip0, q(t)), as the first hand's.
+struct SecondGrip {
+  SurfaceBond bond;
+  Pose graspPose;  // (p0, q0)
+  Eigen::Vector3d tipStart = Eigen::Vector3d::Zero();
+};
+
 // The local model of one grasp: built at begin(), stepped at haptic rate, relaxed or frozen
 // at release(). The finger pose at time t is (p0 + tip(t) - tip0, q(t)), where p0 is the
 // operation point: the finger keeps its grip where it first touched.
@@ -132,6 +142,23 @@ class Grasp {
   // reference that a held finger's force converges to.
   Wrench settle(const Pose& tip) noexcept;
   void release() noexcept;
+
+  // Two hands on one lattice. Set-up, allocates: a second hand's jaws at the surface nearest
+  // `tip`, in this lattice. It reads only what stepping does not change (the lattice's rest
+  // geometry, the mesh, the settings), so it may run on another thread while this grasp steps.
+  // Null unless the grasp holds with jaws, a surface point is within the capture distance and
+  // it lies in the lattice.
+  std::unique_ptr<SecondGrip> makeSecondGrip(const Pose& tip) const;
+  // Servo side, allocation-free: the second hand's jaws join the solve (the caller keeps
+  // `grip` alive while attached), or leave it (null).
+  void attachSecondGrip(const SecondGrip* grip) noexcept;
+  const SecondGrip* secondGrip() const noexcept { return m_second; }
+  // Before step() or settle(): where the second hand's tip is this tick.
+  void placeSecondGrip(const Pose& tip) noexcept;
+  // After step() or settle(): the wrench the tissue exerts on the second hand [mN, mN*mm].
+  Wrench secondGripWrench() const noexcept;
+  // The force and torque the bonded support takes from the tissue (zero without a support).
+  Wrench supportWrench() const noexcept;
 
   GraspState state() const noexcept { return m_state; }
   StepStatus lastStepStatus() const noexcept { return m_lastReport.status; }
@@ -159,6 +186,11 @@ class Grasp {
 
  private:
   Pose placeFinger(const Pose& tip) noexcept;  // op node target and anchors
+  // The jaws' footprint at p0, bonded through the cells it lies in; cellSize_mm sets the edge
+  // correction and the patch's sampling.
+  SurfaceBond jawBond(const Eigen::Vector3d& p0, double cellSize_mm) const;
+  // A bond's stiffness per area in a cell, gamma E / L_cell [mN/mm^3].
+  double bondStiffnessPerArea(int cell) const;
   Wrench wrenchAt(const Pose& finger) const noexcept;
 
   const MeshBvh* m_bvh;
@@ -169,8 +201,9 @@ class Grasp {
   std::unique_ptr<LatticeSolver> m_solver;
   FingerCoupling m_coupling;
   SurfaceBond m_gripBond, m_supportBond;
-  std::vector<int> m_strainSprings;  // lattice springs that gripStrain() averages
-  Pose m_graspPose;                  // (p0, q0)
+  const SecondGrip* m_second = nullptr;  // not owned
+  std::vector<int> m_strainSprings;      // lattice springs that gripStrain() averages
+  Pose m_graspPose;                      // (p0, q0)
   Eigen::Quaterniond m_fingerOrientation = Eigen::Quaterniond::Identity();  // at the last step
   Eigen::Vector3d m_tipStart = Eigen::Vector3d::Zero();
   int m_relaxedTicks = 0;   // at rest, in a row

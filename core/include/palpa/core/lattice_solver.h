@@ -85,6 +85,15 @@ class LatticeSolver {
   void setGripScale(double scale) noexcept;
   // The wrench the jaw's bond exerts on the jaw at the current positions.
   Wrench gripWrench() const noexcept;
+  // A second hand's jaws in the same lattice (null: none), stepped in the same solve as the
+  // first's, with a pose of their own relative to their rest pose (c at the bond's reference
+  // point, R = I when attached). Allocation-free: the bond is built beforehand and the solver
+  // keeps the pointer. clearCoupling() leaves it; the second hand lets go by
+  // setSecondGrip(nullptr).
+  void setSecondGrip(const SurfaceBond* grip) noexcept;
+  void setSecondGripPose(const Eigen::Vector3d& centre, const Eigen::Matrix3d& rotation) noexcept;
+  Wrench secondGripWrench() const noexcept;
+  const SurfaceBond* secondGrip() const noexcept { return m_second; }
   // 3 x #coupled anchor positions for the end of the next step [mm].
   Eigen::Matrix3Xd& couplingAnchors() noexcept { return m_anchors; }
   const Eigen::Matrix3Xd& couplingAnchors() const noexcept { return m_anchors; }
@@ -177,6 +186,9 @@ class LatticeSolver {
   double m_gripScale = 1.0;
   Eigen::Vector3d m_gripCentre = Eigen::Vector3d::Zero();
   Eigen::Matrix3d m_gripRotation = Eigen::Matrix3d::Identity();
+  const SurfaceBond* m_second = nullptr;  // the second hand's jaws
+  Eigen::Vector3d m_secondCentre = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d m_secondRotation = Eigen::Matrix3d::Identity();
   // Coupling.
   std::vector<int> m_couplingNodes;
   std::vector<double> m_couplingStiffness;

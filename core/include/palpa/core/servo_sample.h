@@ -125,6 +125,12 @@ struct ServoSample {
   // The damage done this tick: the crush pressure or the tear strain over its threshold (>= 1
   // on the tick a kCrushed or kTorn event is set), else 0.
   double damage = 0.0;
+  // Which hand's tool the sample is of: 0 the left (a one-handed session's only), 1 the right.
+  // A two-handed loop records both hands' samples of a tick, the left first.
+  std::uint8_t hand = 0;
 };
+
+// The hands a servo loop can run (ServoSample::hand).
+inline constexpr int kMaxHands = 2;
 
 }  // namespace palpa::core

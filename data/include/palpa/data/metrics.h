@@ -27,8 +27,21 @@ namespace palpa::data {
 //   task_progress         0..1: how much of the task was achieved (pulled distance,
 //                         twist angle or press depth over the scenario's), 0 without a grasp
 //                         (or contact, for a probe task) within the target's tolerance
+//
+// A two-handed session (samples of hand 1 too) has each hand's metrics under its prefix
+// ("left_peak_force_N", "right_path_length_mm", ...), from that hand's samples alone, and the
+// names above for both hands together, which the rubric scores: summed where the amounts add
+// up (path_length_mm, time_above_safe_s, force_time_above_safe_Ns, grasp_count), the worse
+// hand's otherwise (the larger peak, mean and RMS force, torque, strain, jerk and completion
+// time; the smaller economy), and the larger task_progress (the hand that did the task).
+// A one-handed session has the names above only, exactly as before.
 std::vector<Metric> computeMetrics(std::span<const core::ServoSample> samples,
                                    const Scenario& scenario);
+// "left_" (hand 0) or "right_" (hand 1).
+const char* handPrefix(int hand) noexcept;
+// One hand's metrics of a two-handed session, without the prefix: scoreSession of them is
+// that hand's score. Empty for a one-handed session.
+std::vector<Metric> handMetrics(std::span<const Metric> metrics, int hand);
 
 struct ScoreItem {
   std::string name;        // "completion", "force", "time", "economy", "smoothness", "tissue"
@@ -52,6 +65,9 @@ struct Score {
 // grasped (or, for a probe, touched) within the target's tolerance scores 0; a completed task
 // (task_progress 1) scores each criterion in full.
 Score scoreSession(std::span<const Metric> metrics, const Scenario& scenario);
+// A two-handed session's: appends "left_score" and "right_score" [points], each hand scored by
+// the same rubric on its own metrics (handMetrics). Nothing for a one-handed session.
+void addHandScores(std::vector<Metric>& metrics, const Scenario& scenario);
 // {"total", "completion", "items": [{"name", "weight", "subscore", "raw_points",
 //  "completion_factor", "points", "reason"}]}
 std::string scoreJson(const Score& score);

@@ -88,7 +88,8 @@ class Recorder {
   std::vector<SessionEvent> m_pendingEvents;
   std::uint64_t m_dropped = 0;
   std::uint64_t m_peak = 0;
-  core::ServoSample m_last;  // the previous sample, for event edges
+  core::ServoSample m_last;  // the previous sample, for the lost-ticks check
+  std::uint32_t m_lastSafety[core::kMaxHands] = {};  // each hand's previous safety bits
   bool m_haveLast = false;
   std::mutex m_writeMutex;          // one drain at a time: the ring has a single consumer
   mutable std::mutex m_statsMutex;  // recorder thread vs stats() readers, never the servo

@@ -57,7 +57,8 @@ namespace palpa::data {
   X("contact_x_mm", "mm", Real, contact_mm[0], 4)       \
   X("contact_y_mm", "mm", Real, contact_mm[1], 4)       \
   X("contact_z_mm", "mm", Real, contact_mm[2], 4)       \
-  X("damage", "1", Real, damage, 4)
+  X("damage", "1", Real, damage, 4)                     \
+  X("tool", "", Integer, hand, 5)
 
 enum class SampleKind : std::uint8_t { Integer, Real };
 

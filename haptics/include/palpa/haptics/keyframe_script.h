@@ -1,5 +1,6 @@
 #pragma once
 
+#include <optional>
 #include <string>
 
 #include "palpa/haptics/trajectory.h"
@@ -23,5 +24,16 @@ namespace palpa::haptics {
 // step and field that are wrong.
 Trajectory loadKeyframeScript(const std::string& path);
 Trajectory parseKeyframeScript(const std::string& text, const std::string& name);
+
+// A two-handed script: {"left": {"start": ..., "steps": [...]}, "right": {...}}, each hand a
+// keyframe script as above on the same clock (both start at t = 0; the shorter holds its last
+// pose). A one-handed script (no "left" or "right") is the left hand's alone. Errors name the
+// file, the hand and the step.
+struct HandScripts {
+  Trajectory left;
+  std::optional<Trajectory> right;  // absent: a one-handed script
+};
+HandScripts loadHandScripts(const std::string& path);
+HandScripts parseHandScripts(const std::string& text, const std::string& name);
 
 }  // namespace palpa::haptics

@@ -38,4 +38,9 @@ class ReplayDevice final : public Device {
 // without the bit (made before it was recorded): its replay then builds inline.
 std::vector<std::uint64_t> handoverTicks(std::span<const ServoSample> samples);
 
+// The hands a recording has samples of (1 for a one-handed session), and one hand's samples in
+// tick order: what a two-handed session's replay gives each hand's ReplayDevice.
+int handCount(std::span<const ServoSample> samples) noexcept;
+std::vector<ServoSample> handSamples(std::span<const ServoSample> samples, int hand);
+
 }  // namespace palpa::haptics

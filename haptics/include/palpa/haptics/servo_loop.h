@@ -2,6 +2,7 @@
 
 #include <atomic>
 #include <cstdint>
+#include <memory>
 #include <thread>
 
 #include "palpa/core/lattice_snapshot.h"
@@ -42,6 +43,15 @@ struct ServoStats {
 // None of the hand-offs can block: a full ring drops the sample and counts it. tick()
 // allocates nothing, takes no lock and logs nothing.
 //
+// Two hands share one lattice: when a hand closes its jaws while the other hand grasps with
+// its jaws (on one organ the tissue model's graded lattice covers it all, so any two grips
+// overlap), its jaws join the other's lattice as a second grip (core::SecondGrip) instead of
+// building a lattice of their own. Both grips then act in one solve, and each hand's wrench
+// is its own bond's: each feels what the other does to the tissue. The joined hand's tools
+// sit out while it holds; it lets go when its button opens, or when the lattice's own hand
+// lets go (the lattice relaxes without it). The second grip is built on the tick that joins
+// (set-up: it allocates, as an inline build does); the ticks it is held allocate nothing.
+//
 // start() runs the ticks on the device's own servo clock when it has one, else on a thread of
 // its own that sleeps to absolute deadlines (clock_nanosleep, TIMER_ABSTIME) so that the
 // period does not drift; a deadline already passed is counted as missed and skipped, never
@@ -53,6 +63,12 @@ class ServoLoop {
   // steps by period_s (the tools' own solver time step is overridden).
   ServoLoop(Device& device, const core::MeshBvh& bvh, const ToolSettings& tools,
             const ServoSettings& settings = {});
+  // Two hands, each with its own device, tools and safety, run in the same tick: the left
+  // first, then the right; each tick pushes the left's sample, then the right's (hand 1). When
+  // both hands' tools hold lattices, the render side gets the left's. The loop runs on the
+  // left device's servo clock when it has one.
+  ServoLoop(Device& left, Device& right, const core::MeshBvh& bvh, const ToolSettings& leftTools,
+            const ToolSettings& rightTools, const ServoSettings& settings = {});
   ~ServoLoop();
   ServoLoop(const ServoLoop&) = delete;
   ServoLoop& operator=(const ServoLoop&) = delete;
@@ -71,30 +87,61 @@ class ServoLoop {
   // sample it pushes into the ring, whether or not the ring had room for it.
   core::TripleBuffer<core::ServoSample>& latestSample() noexcept { return m_latestSample; }
   // Render side: the lattice and marked triangles of the newest grasp (takes a lock).
-  std::shared_ptr<const GraspModel> latestModel() const { return m_tools.builder().latestModel(); }
+  std::shared_ptr<const GraspModel> latestModel() const {
+    return m_hands[0]->tools.builder().latestModel();
+  }
 
   // Any thread after start() has returned; exact after stop().
   ServoStats stats() const;
   // The servo thread's own: read them only while the loop is stopped, or from the tick.
-  const ToolMachine& tools() const noexcept { return m_tools; }
-  ToolMachine& tools() noexcept { return m_tools; }
-  const ForceSafety& safety() const noexcept { return m_safety; }
+  // Hand 0 is the left (a one-handed loop's only), 1 the right.
+  int handCount() const noexcept { return m_handCount; }
+  const ToolMachine& tools(int hand = 0) const noexcept { return m_hands[hand]->tools; }
+  ToolMachine& tools(int hand = 0) noexcept { return m_hands[hand]->tools; }
+  const ForceSafety& safety(int hand = 0) const noexcept { return m_hands[hand]->safety; }
   std::uint64_t tickCount() const noexcept { return m_ticks.load(std::memory_order_relaxed); }
 
  private:
+  // One hand: its device, tools and safety, and what this tick read and rendered.
+  struct Hand {
+    Hand(Device& device, const core::MeshBvh& bvh, const ToolSettings& tools,
+         const ServoSettings& settings);
+    Device& device;
+    ToolMachine tools;
+    ForceSafety safety;
+    DeviceState state;
+    bool read = false;
+    ToolOutput tool;
+    SafetyOutput safe;
+    // Joined to the other hand's lattice: its jaws, while they hold (else null), and the last
+    // second grip built, kept until the next join so that letting go frees nothing here.
+    bool joined = false;
+    bool buttonWas = false;  // at the last tick, for the joining press
+    std::unique_ptr<core::SecondGrip> second;
+  };
+
   static void deviceTick(void* context) noexcept;
   void run();
+  void allocateSnapshots(const ToolSettings& tools, const core::MeshBvh& bvh);
+  // Runs the hand's tools on what its device read, and sends the filtered wrench.
+  void act(Hand& hand, double dt) noexcept;
+  // Two hands: a hand whose jaws close while the other holds a jaw grasp joins its lattice;
+  // a joined hand lets go. Before the tools run, so that both grips are placed for the solve.
+  void joinOrLeave(int hand) noexcept;
+  // A joined hand after the solve: its bond's wrench, through its safety, to its device.
+  void actJoined(Hand& hand, double dt) noexcept;
+  // The hand's sample of this tick (busy_us and period_us are the tick's, set by tick()).
+  void fillSample(const Hand& hand, int index, std::uint64_t tickIndex,
+                  ServoSample& sample) const noexcept;
 
-  Device& m_device;
   ServoSettings m_settings;
-  ToolMachine m_tools;
-  ForceSafety m_safety;
+  std::unique_ptr<Hand> m_hands[kMaxHands];
+  int m_handCount = 1;
   core::SpscRing<ServoSample> m_samples;
   core::TripleBuffer<core::LatticeSnapshot> m_lattice;
   core::TripleBuffer<core::ServoSample> m_latestSample;
   PeriodStats m_period;
   PeriodStats m_busy;
-  DeviceState m_state;
   std::uint64_t m_publishedGrasp = 0;
   std::int64_t m_lastStart_ns = -1;
   std::atomic<std::uint64_t> m_ticks{0};

@@ -5,6 +5,7 @@
 namespace palpa::haptics {
 
 // The sample and its enums live in core, where the session store can read them too.
+using core::kMaxHands;
 using core::ServoSample;
 using core::ToolState;
 using core::toolStateName;

@@ -74,6 +74,8 @@ class ToolMachine {
   ToolState state() const noexcept { return m_state; }
   // The lattice being simulated (Grasping, Probing once handed over, Relaxing), else null.
   const core::Grasp* grasp() const noexcept { return m_grasp; }
+  // The same, for the servo loop to bring the other hand's jaws into it (core::SecondGrip).
+  core::Grasp* grasp() noexcept { return m_grasp; }
   std::uint64_t graspId() const noexcept { return m_grasp != nullptr ? m_graspId : 0; }
   double lastBuild_ms() const noexcept { return m_lastBuild_ms; }
   // The probe's proxy: where the tool meets the tissue [mm] (the tip when not probing).

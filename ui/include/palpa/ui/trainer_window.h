@@ -16,6 +16,8 @@ class PointerInput {
   virtual void twistBy(const Eigen::Vector3d& axis, double angle_rad) = 0;
   virtual void setGrasp(bool pressed) = 0;
   virtual bool graspPressed() const = 0;
+  // Tab: the pointer drives the other hand (two mouse styluses); a hand left holds its grasp.
+  virtual void switchHand() {}
 };
 
 // The trainer's controls, for the window's help line and the README:
@@ -23,7 +25,7 @@ class PointerInput {
 //   shift + left drag: twist it about the view axis
 //   right button held, or space to toggle: grasp
 //   ctrl + left drag: turn the camera;   middle drag: pan it;   l: lattice overlay;   r: reset view
-//   q or Esc: quit
+//   q or Esc: quit;   Tab (two hands): the pointer drives the other hand
 inline constexpr const char* kTrainerControls =
     "drag: move  wheel: depth  shift+drag: twist  right/space: grasp  "
     "ctrl+drag: camera  l: lattice  q: quit";
