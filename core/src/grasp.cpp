@@ -164,9 +164,11 @@ std::unique_ptr<SecondGrip> Grasp::makeSecondGrip(const Pose& tip) const {
   const int cell = m_lattice.locate(closest.point, rst);
   if (cell < 0) return nullptr;  // outside this lattice: the hands do not share it
   auto grip = std::make_unique<SecondGrip>();
-  // The edge correction by the cell the footprint lies in: away from the first grip the
-  // graded lattice is coarser than its level 0.
-  grip->bond = jawBond(closest.point, m_lattice.cellSize(cell));
+  // The edge correction of level 0's cells, as the first grip's: away from the first grip the
+  // graded lattice is coarser (the liver's 20 mm), and half such a cell is wider than the
+  // jaw's radius. There a bond through a coarse cell acts like a wider footprint (see
+  // bondEdgeCorrection): the second hand's grip is stiffer than the same grip taken first.
+  grip->bond = jawBond(closest.point, regionCellSize(m_settings));
   if (grip->bond.empty()) return nullptr;
   grip->graspPose.position = closest.point;
   grip->graspPose.orientation = tip.orientation.normalized();

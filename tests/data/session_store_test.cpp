@@ -83,7 +83,7 @@ TEST(SessionStore, MigratesAnEmptyFileToTheCurrentSchema) {
   }
   RawDb db(path);
   EXPECT_EQ(db.integer("PRAGMA user_version"), SessionStore::schemaVersion());
-  EXPECT_EQ(SessionStore::schemaVersion(), 4);
+  EXPECT_EQ(SessionStore::schemaVersion(), 5);
   EXPECT_EQ(db.text("PRAGMA journal_mode"), "wal");
   for (const char* table :
        {"trainees", "organs", "scenarios", "sessions", "samples", "events", "metrics"}) {

@@ -20,10 +20,13 @@ namespace palpa::data {
 // - member: the ServoSample member (an lvalue) the column is read from and written to;
 // - since: the schema version that added it. Version 1's columns are in schemaV1Sql()
 //   verbatim; a later one is added by its version's migration, generated from this line.
+// `tool` (version 5) follows `tick` because it is part of the key: SQLite 3.40's
+// integrity_check misreads a WITHOUT ROWID table whose key columns are not its first ones.
 // Adding a field: its ServoSample member, one line here with since = a new kSchemaVersion
 // (schema.h), and the servo loop filling it in.
 #define PALPA_SAMPLE_FIELDS(X)                          \
   X("tick", "", Integer, tick, 1)                       \
+  X("tool", "", Integer, hand, 5)                       \
   X("t_s", "s", Real, time_s, 1)                        \
   X("x_mm", "mm", Real, position_mm[0], 1)              \
   X("y_mm", "mm", Real, position_mm[1], 1)              \
@@ -57,8 +60,7 @@ namespace palpa::data {
   X("contact_x_mm", "mm", Real, contact_mm[0], 4)       \
   X("contact_y_mm", "mm", Real, contact_mm[1], 4)       \
   X("contact_z_mm", "mm", Real, contact_mm[2], 4)       \
-  X("damage", "1", Real, damage, 4)                     \
-  X("tool", "", Integer, hand, 5)
+  X("damage", "1", Real, damage, 4)
 
 enum class SampleKind : std::uint8_t { Integer, Real };
 
