@@ -131,15 +131,7 @@ int runScore(const ScoreOptions& o) {
         o.trajectory.empty()
             ? haptics::loadHandScripts(script)
             : haptics::HandScripts{haptics::Trajectory::load(o.trajectory), std::nullopt};
-    std::vector<haptics::Trajectory> trajectories{std::move(hands.left)};
-    if (hands.right) trajectories.push_back(std::move(*hands.right));
-    for (haptics::Trajectory& trajectory : trajectories) {
-      ticks = std::max<std::uint64_t>(
-          ticks, static_cast<std::uint64_t>(
-                     std::llround((trajectory.endTime() - trajectory.startTime()) / 1e-3)) +
-                     1);
-      devices.push_back(std::make_unique<haptics::ScriptedDevice>(std::move(trajectory), info));
-    }
+    devices = scriptedDevices(std::move(hands), info, ticks);
     input = o.trajectory.empty() ? script : o.trajectory;
   }
 

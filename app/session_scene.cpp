@@ -1,5 +1,10 @@
 #include "session_scene.h"
 
+#include <algorithm>
+#include <cmath>
+
+#include "palpa/haptics/scripted_device.h"
+
 #include <nlohmann/json.hpp>
 
 #include "palpa/core/load_error.h"
@@ -127,6 +132,22 @@ haptics::ServoSettings sessionServo(const core::TriangleMesh& mesh) {
   servo.deviceOrigin_mm =
       0.5 * (mesh.positions().rowwise().minCoeff() + mesh.positions().rowwise().maxCoeff());
   return servo;
+}
+
+std::vector<std::unique_ptr<haptics::Device>> scriptedDevices(haptics::HandScripts hands,
+                                                              const haptics::DeviceInfo& info,
+                                                              std::uint64_t& ticks) {
+  std::vector<haptics::Trajectory> trajectories{std::move(hands.left)};
+  if (hands.right) trajectories.push_back(std::move(*hands.right));
+  std::vector<std::unique_ptr<haptics::Device>> devices;
+  ticks = 0;
+  for (haptics::Trajectory& trajectory : trajectories) {
+    const double span_s = trajectory.endTime() - trajectory.startTime();
+    ticks =
+        std::max<std::uint64_t>(ticks, static_cast<std::uint64_t>(std::llround(span_s / 1e-3)) + 1);
+    devices.push_back(std::make_unique<haptics::ScriptedDevice>(std::move(trajectory), info));
+  }
+  return devices;
 }
 
 }  // namespace palpa::app

@@ -1,6 +1,7 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
@@ -10,7 +11,9 @@
 #include "palpa/core/servo_sample.h"
 #include "palpa/data/scenario.h"
 #include "palpa/data/session_store.h"
+#include "palpa/haptics/device.h"
 #include "palpa/haptics/device_info.h"
+#include "palpa/haptics/keyframe_script.h"
 #include "palpa/haptics/servo_loop.h"
 #include "palpa/haptics/tool_machine.h"
 
@@ -52,5 +55,11 @@ haptics::DeviceInfo mouseDeviceInfo(const core::TriangleMesh& mesh);
 haptics::ToolSettings sessionTools(const data::Scenario* scenario, const organs::OrganEntry& organ,
                                    bool buildBeside);
 haptics::ServoSettings sessionServo(const core::TriangleMesh& mesh);
+
+// A scripted device per hand of `hands` (the left first), and in `ticks` the 1 kHz ticks the
+// longer hand's script takes.
+std::vector<std::unique_ptr<haptics::Device>> scriptedDevices(haptics::HandScripts hands,
+                                                              const haptics::DeviceInfo& info,
+                                                              std::uint64_t& ticks);
 
 }  // namespace palpa::app

@@ -175,17 +175,8 @@ int runTrain(const TrainOptions& o) {
       std::fprintf(stderr, "palpa train: --device script needs --script FILE or a scenario\n");
       return 2;
     }
-    haptics::HandScripts hands = haptics::loadHandScripts(script);
-    std::vector<haptics::Trajectory> trajectories{std::move(hands.left)};
-    if (hands.right) trajectories.push_back(std::move(*hands.right));
-    for (haptics::Trajectory& trajectory : trajectories) {
-      scriptTicks = std::max<std::uint64_t>(
-          scriptTicks, static_cast<std::uint64_t>(
-                           std::llround((trajectory.endTime() - trajectory.startTime()) / 1e-3)) +
-                           1);
-      devices.push_back(std::make_unique<haptics::ScriptedDevice>(
-          std::move(trajectory), haptics::phantomPremium15_6Dof()));
-    }
+    devices = scriptedDevices(haptics::loadHandScripts(script), haptics::phantomPremium15_6Dof(),
+                              scriptTicks);
   }
   haptics::Device* device = devices[0].get();
   const haptics::ToolSettings tools =

@@ -136,6 +136,16 @@ TEST(SessionStore, TheSamplesTableIsTheDescribedColumnsAtEveryVersion) {
   EXPECT_NE(describedColumns(kSchemaVersion).find("cg_iterations INTEGER"), std::string::npos);
 }
 
+// Session 1 of trainee 1 on organ 1, completed, one sample counted, as an older build wrote it.
+void insertCompletedSession(RawDb& db) {
+  db.exec("INSERT INTO trainees (id, name, created) VALUES (1, 'Ada', '2025-01-02T03:04:05Z')");
+  db.exec("INSERT INTO organs (id, name, parameters) VALUES (1, 'liver', '{}')");
+  db.exec(
+      "INSERT INTO sessions (id, trainee_id, organ_id, device, app_version, parameters, "
+      "started, ended, status, sample_count) VALUES (1, 1, 1, 'touch', '0.1.0', '{}', "
+      "'2025-01-02T03:04:06Z', '2025-01-02T03:05:06Z', 'completed', 1)");
+}
+
 // A file a version-2 build wrote gains the CG iterations column; its rows read back 0 there,
 // and new rows store it.
 TEST(SessionStore, MigratesAVersion2DatabaseAddingTheSampleColumns) {
@@ -146,12 +156,7 @@ TEST(SessionStore, MigratesAVersion2DatabaseAddingTheSampleColumns) {
     db.exec(schemaV1Sql());
     db.exec(schemaV2Sql());
     db.exec("PRAGMA user_version = 2");
-    db.exec("INSERT INTO trainees (id, name, created) VALUES (1, 'Ada', '2025-01-02T03:04:05Z')");
-    db.exec("INSERT INTO organs (id, name, parameters) VALUES (1, 'liver', '{}')");
-    db.exec(
-        "INSERT INTO sessions (id, trainee_id, organ_id, device, app_version, parameters, "
-        "started, ended, status, sample_count) VALUES (1, 1, 1, 'touch', '0.1.0', '{}', "
-        "'2025-01-02T03:04:06Z', '2025-01-02T03:05:06Z', 'completed', 1)");
+    insertCompletedSession(db);
     db.exec(
         "INSERT INTO samples (session_id, tick, buttons, fx_mN, tool_state, tool_events, "
         "safety_events, grasp_id) VALUES (1, 41, 1, -123.5, 2, 0, 0, 7)");
@@ -189,12 +194,7 @@ TEST(SessionStore, MigratesAVersion4DatabaseToSamplesKeyedByTool) {
     RawDb db(path);
     for (int version = 1; version <= 4; ++version) db.exec(migrationSql(version));
     db.exec("PRAGMA user_version = 4");
-    db.exec("INSERT INTO trainees (id, name, created) VALUES (1, 'Ada', '2025-01-02T03:04:05Z')");
-    db.exec("INSERT INTO organs (id, name, parameters) VALUES (1, 'liver', '{}')");
-    db.exec(
-        "INSERT INTO sessions (id, trainee_id, organ_id, device, app_version, parameters, "
-        "started, ended, status, sample_count) VALUES (1, 1, 1, 'touch', '0.1.0', '{}', "
-        "'2025-01-02T03:04:06Z', '2025-01-02T03:05:06Z', 'completed', 1)");
+    insertCompletedSession(db);
     db.exec(
         "INSERT INTO samples (session_id, tick, buttons, fx_mN, tool_state, tool_events, "
         "safety_events, grasp_id, grip_mN) VALUES (1, 41, 1, -123.5, 2, 0, 0, 7, 250.0)");
