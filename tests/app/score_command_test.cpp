@@ -2,10 +2,12 @@
 // replay reproducing the recorded forces exactly (of a live session too), a kill -9 in
 // mid-session, names stored verbatim, rescoring, and the exports.
 #include <gtest/gtest.h>
+
 #include <signal.h>
 #include <sqlite3.h>
 #include <sys/wait.h>
 #include <unistd.h>
+#include <algorithm>
 
 #include <chrono>
 #include <cstdio>
@@ -107,12 +109,21 @@ TEST_F(ScoreCommand, SamplesDumpEveryColumnWithTheSolversIterations) {
   std::ifstream csv(path("s.csv"));
   std::string header, line;
   std::getline(csv, header);
-  EXPECT_EQ(header.rfind("tick,t_s,x_mm,y_mm,z_mm,qw,", 0), 0u) << header;
+  EXPECT_EQ(header.rfind("tick,tool,t_s,x_mm,y_mm,z_mm,qw,", 0), 0u) << header;
   EXPECT_NE(header.find(",grasp_id,cg_iterations"), std::string::npos) << header;
+  // The field of the cg_iterations column, by its place in the header.
+  auto field = [](const std::string& row, std::size_t index) {
+    std::size_t begin = 0;
+    for (std::size_t k = 0; k < index; ++k) begin = row.find(',', begin) + 1;
+    return row.substr(begin, row.find(',', begin) - begin);
+  };
+  const std::string before = header.substr(0, header.find(",cg_iterations"));
+  const std::size_t column =
+      static_cast<std::size_t>(std::count(before.begin(), before.end(), ',')) + 1;
   long long rows = 0, iterations = 0;
   while (std::getline(csv, line)) {
     ++rows;
-    iterations += std::stoll(line.substr(line.rfind(',') + 1));
+    iterations += std::stoll(field(line, column));
   }
   EXPECT_EQ(rows, ticks);
   EXPECT_EQ(iterations, count(db, "SELECT sum(cg_iterations) FROM samples"));
