@@ -72,6 +72,15 @@ int runReview(const ReviewOptions& o) {
     task.emplace(*scenario, mesh, tools.grasp.captureDistance_mm, scene.samples);
   }
   const TaskReplay* shownTask = task ? &*task : nullptr;
+  // The crushes and tears, bruised from their tick on.
+  ReplaySource source;
+  source.mesh = &mesh;
+  source.bvh = &bvh;
+  source.tools = tools;
+  source.servo = servo;
+  source.device = device;
+  source.samples = &scene.samples;
+  const SessionBruises bruises = sessionBruises(source);
   const std::string label = "session " + std::to_string(o.session);
 
   if (haptics::handoverTicks(scene.samples).empty() &&
@@ -97,6 +106,7 @@ int runReview(const ReviewOptions& o) {
     showSupport(out.view, tools);
     if (task) task->attach(out.view);
     showFrame(out.view, out.scene, frames.front(), frames.front().sample, hud, shownTask, tick);
+    out.view.setBruises(bruises.upTo(tick));
     out.view.saveImage(o.snapshot);
     std::printf("%s at %.3f s (sample %llu, %s): %s\n", label.c_str(), scene.samples[tick].time_s,
                 static_cast<unsigned long long>(tick), ui::stereoModeName(out.view.stereo()),
@@ -125,6 +135,7 @@ int runReview(const ReviewOptions& o) {
     for (const std::uint64_t tick : ticks) {
       while (frame + 1 != frames.end() && frame->tick < tick) ++frame;
       showFrame(out.view, out.scene, *frame, frame->sample, hud, shownTask, frame->tick);
+      out.view.setBruises(bruises.upTo(frame->tick));
       video.addFrame();
     }
     video.finish();
@@ -174,6 +185,7 @@ int runReview(const ReviewOptions& o) {
     const std::size_t k = std::min(frames.size() - 1, timeline.index() / stride);
     showFrame(view, lattice, frames[k], scene.samples[timeline.index()], hud, shownTask,
               timeline.index());
+    view.setBruises(bruises.upTo(timeline.index()));
   });
   return 0;
 }

@@ -1,6 +1,7 @@
 #include "session_view.h"
 
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <limits>
@@ -9,13 +10,10 @@
 #include <utility>
 
 #include "palpa/core/load_error.h"
+#include "palpa/core/surface_follower.h"
 
 namespace palpa::app {
 namespace {
-
-bool inContact(const core::ServoSample& s) {
-  return s.tool == core::ToolState::Grasping || s.tool == core::ToolState::Probing;
-}
 
 Eigen::Vector3d positionOf(const core::ServoSample& s) {
   return {s.position_mm[0], s.position_mm[1], s.position_mm[2]};
@@ -26,59 +24,7 @@ Eigen::Quaterniond orientationOf(const core::ServoSample& s) {
       .normalized();
 }
 
-// The first index whose value comes within 1% of the largest, if that exceeds `least`.
-std::int64_t firstNearPeak(const std::vector<double>& value, double least) {
-  double peak = 0.0;
-  for (double v : value) peak = std::max(peak, v);
-  if (!(peak > least)) return -1;
-  for (std::size_t k = 0; k < value.size(); ++k) {
-    if (value[k] >= 0.99 * peak) return static_cast<std::int64_t>(k);
-  }
-  return -1;
-}
-
 }  // namespace
-
-std::vector<KeyFrame> chooseKeyFrames(std::span<const core::ServoSample> samples) {
-  std::vector<KeyFrame> frames;
-  if (samples.empty()) return frames;
-  frames.push_back({"rest", 0});
-  const double pi = 3.14159265358979323846;
-  std::vector<double> distance(samples.size(), 0.0), angle(samples.size(), 0.0);
-  Eigen::Vector3d startPosition = Eigen::Vector3d::Zero();
-  Eigen::Quaterniond startOrientation = Eigen::Quaterniond::Identity();
-  bool probe = false;
-  for (std::size_t k = 0; k < samples.size(); ++k) {
-    const core::ServoSample& s = samples[k];
-    if (!inContact(s)) continue;
-    if (k == 0 || !inContact(samples[k - 1]) || samples[k - 1].graspId != s.graspId) {
-      startPosition = positionOf(s);
-      startOrientation = orientationOf(s);
-    }
-    probe = probe || s.tool == core::ToolState::Probing;
-    distance[k] = (positionOf(s) - startPosition).norm();
-    angle[k] = orientationOf(s).angularDistance(startOrientation);
-  }
-  const std::int64_t pulled = firstNearPeak(distance, 2.0);
-  if (pulled >= 0)
-    frames.push_back({probe ? "pressed" : "pulled", static_cast<std::uint64_t>(pulled)});
-  const std::int64_t twisted = firstNearPeak(angle, 5.0 * pi / 180.0);
-  if (twisted >= 0) frames.push_back({"twisted", static_cast<std::uint64_t>(twisted)});
-  std::size_t peak = 0;
-  double peakForce = 0.0;
-  for (std::size_t k = 0; k < samples.size(); ++k) {
-    const double f = Eigen::Vector3d(samples[k].simForce_mN[0], samples[k].simForce_mN[1],
-                                     samples[k].simForce_mN[2])
-                         .norm();
-    if (f > peakForce) {
-      peakForce = f;
-      peak = k;
-    }
-  }
-  if (peakForce > 0.0) frames.push_back({"peak_force", peak});
-  frames.push_back({"end", samples.size() - 1});
-  return frames;
-}
 
 void showFrame(ui::OrganView& view, ui::LatticeScene& scene, const haptics::CapturedFrame& frame,
                const core::ServoSample& s, ui::HudState hud, const TaskReplay* task,
@@ -127,6 +73,44 @@ OffscreenView::OffscreenView(ui::ViewOptions options, const core::TriangleMesh& 
   view.fitCamera();
 }
 
+std::span<const ui::Bruise> SessionBruises::upTo(std::uint64_t tick) const {
+  const auto end = std::upper_bound(ticks.begin(), ticks.end(), tick);
+  return std::span<const ui::Bruise>(bruises.data(), static_cast<std::size_t>(end - ticks.begin()));
+}
+
+SessionBruises sessionBruises(const ReplaySource& source) {
+  SessionBruises out;
+  const std::vector<core::ServoSample>& samples = *source.samples;
+  for (std::size_t k = 0; k < samples.size(); ++k) {
+    if ((samples[k].toolEvents & (core::kCrushed | core::kTorn)) != 0) out.ticks.push_back(k);
+  }
+  if (out.ticks.empty()) return out;
+  const std::vector<haptics::CapturedFrame> frames = haptics::captureReplay(
+      *source.bvh, source.tools, source.servo, samples, source.device, out.ticks);
+  core::SurfaceFollower follower(*source.mesh);
+  for (const haptics::CapturedFrame& frame : frames) {
+    // The surface as the replay shows it on the damage's tick; the organ at rest without a
+    // lattice.
+    const core::SurfaceModel* surface = nullptr;
+    if (frame.model != nullptr && frame.lattice.nodes > 0) {
+      const core::FollowStatus status =
+          follower.follow(frame.lattice, frame.model->lattice, frame.model->marked);
+      if (status == core::FollowStatus::Attached || status == core::FollowStatus::Moved) {
+        surface = &follower.surface();
+      }
+    }
+    const core::ServoSample& s = samples[frame.tick];
+    ui::Bruise bruise;
+    bruise.at_mm = ui::restPointOf(
+        surface, Eigen::Vector3d(s.contact_mm[0], s.contact_mm[1], s.contact_mm[2]));
+    bruise.severity = s.damage;
+    bruise.tear = (s.toolEvents & core::kTorn) != 0;
+    bruise.radius_mm = source.tools.grasp.jawRadius_mm;
+    out.bruises.push_back(bruise);
+  }
+  return out;
+}
+
 void makeKeyFrameFolder(const std::string& dir) {
   std::error_code error;
   std::filesystem::create_directories(dir, error);
@@ -136,9 +120,9 @@ void makeKeyFrameFolder(const std::string& dir) {
 std::vector<std::string> writeKeyFrames(const ReplaySource& source, const std::string& dir,
                                         const ui::ViewOptions& options, bool lattice) {
   makeKeyFrameFolder(dir);
-  const std::vector<KeyFrame> keys = chooseKeyFrames(*source.samples);
+  const std::vector<data::KeyFrame> keys = data::chooseKeyFrames(*source.samples);
   std::vector<std::uint64_t> ticks;
-  for (const KeyFrame& k : keys) ticks.push_back(k.tick);
+  for (const data::KeyFrame& k : keys) ticks.push_back(k.tick);
   std::sort(ticks.begin(), ticks.end());
   ticks.erase(std::unique(ticks.begin(), ticks.end()), ticks.end());
   const std::vector<haptics::CapturedFrame> frames = haptics::captureReplay(
@@ -151,8 +135,9 @@ std::vector<std::string> writeKeyFrames(const ReplaySource& source, const std::s
                  *source.samples);
     task->attach(out.view);
   }
+  const SessionBruises bruises = sessionBruises(source);
   std::vector<std::string> paths;
-  for (const KeyFrame& key : keys) {
+  for (const data::KeyFrame& key : keys) {
     for (const haptics::CapturedFrame& frame : frames) {
       if (frame.tick != key.tick) continue;
       ui::HudState hud;
@@ -160,6 +145,7 @@ std::vector<std::string> writeKeyFrames(const ReplaySource& source, const std::s
       hud.notice = key.name;
       showFrame(out.view, out.scene, frame, frame.sample, hud, task ? &*task : nullptr,
                 static_cast<std::size_t>(key.tick));
+      out.view.setBruises(bruises.upTo(key.tick));
       const std::string path = (std::filesystem::path(dir) / (key.name + ".png")).string();
       out.view.saveImage(path);
       paths.push_back(path);

@@ -7,25 +7,16 @@
 
 #include "palpa/core/mesh_bvh.h"
 #include "palpa/core/servo_sample.h"
+#include "palpa/data/key_frames.h"
 #include "palpa/haptics/device_info.h"
 #include "palpa/haptics/replay_capture.h"
 #include "palpa/haptics/servo_loop.h"
+#include "palpa/ui/bruise.h"
 #include "palpa/ui/lattice_scene.h"
 #include "palpa/ui/organ_view.h"
 #include "task_view.h"
 
 namespace palpa::app {
-
-// One moment of a run worth a picture, by sample index.
-struct KeyFrame {
-  std::string name;  // rest, pulled (or pressed), twisted, peak_force, end
-  std::uint64_t tick = 0;
-};
-// rest: the first sample; pulled: where the tip first comes within 1% of its largest
-// distance from where the grasp (or contact) started, if over 2 mm (pressed for a probe);
-// twisted: likewise for the turn from the grasp's orientation, if over 5 degrees;
-// peak_force: the largest force in the tissue; end: the last sample.
-std::vector<KeyFrame> chooseKeyFrames(std::span<const core::ServoSample> samples);
 
 // Puts a replayed tick on the view: the surface following the frame's lattice (or at rest),
 // and from `sample` the tool, the force on the hand, and the HUD with `hud`'s other fields;
@@ -56,6 +47,18 @@ struct ReplaySource {
   std::string scenario;                  // for the HUD
   const data::Scenario* task = nullptr;  // its overlays, if given
 };
+// The session's bruises, from its recorded crushes and tears: each where the jaws held
+// (contact_mm) on the surface as the replay shows it on that tick, taken back to the organ at
+// rest (ui::restPointOf), so that it moves with the tissue and stays for the rest of the replay.
+struct SessionBruises {
+  std::vector<std::uint64_t> ticks;  // each bruise's sample index, ascending
+  std::vector<ui::Bruise> bruises;
+  // The bruises of samples [0, tick]: what the view shows at that sample.
+  std::span<const ui::Bruise> upTo(std::uint64_t tick) const;
+};
+// Replays up to the last crush or tear (none: nothing to replay).
+SessionBruises sessionBruises(const ReplaySource& source);
+
 // Creates the key frames' folder; throws LoadError naming it when that fails.
 void makeKeyFrameFolder(const std::string& dir);
 // Renders the key frames offscreen into dir/NAME.png (the folder is created) and returns the

@@ -215,6 +215,7 @@ int runTrain(const TrainOptions& o) {
   // The render side of the loop, once per frame on this thread.
   std::shared_ptr<const haptics::GraspModel> model;
   std::vector<core::ServoSample> history;  // a sample per frame, for the task's progress
+  std::vector<ui::Bruise> bruises;         // one per record of the loop's damage log
   std::vector<double> frameTimes_s;
   const Clock::time_point began = Clock::now();
   Clock::time_point last = began, windowStart = began;
@@ -249,6 +250,21 @@ int runTrain(const TrainOptions& o) {
     } else {
       scene.showRest();
     }
+    // The crushes and tears since the last frame, from the loop's damage log (every one, where
+    // the newest sample shows a tick in ~16), bruised where the jaws held on the surface as
+    // this frame shows it: a frame or so after the tick, so a bruise can land a little off
+    // where the tissue moved fast.
+    for (const std::size_t n = loop.damage().count(); bruises.size() < n;) {
+      const haptics::DamageRecord& d = loop.damage()[bruises.size()];
+      ui::Bruise bruise;
+      bruise.at_mm =
+          scene.restPoint(Eigen::Vector3d(d.contact_mm[0], d.contact_mm[1], d.contact_mm[2]));
+      bruise.severity = d.severity;
+      bruise.tear = d.tear;
+      bruise.radius_mm = tools.grasp.jawRadius_mm;
+      bruises.push_back(bruise);
+    }
+    view.setBruises(bruises);
     // Until the loop has published a sample, the buffer's slot is no sample at all.
     haveSample = loop.latestSample().take() || haveSample;
     const core::ServoSample& s = loop.latestSample().front();

@@ -1,6 +1,7 @@
 # palpa_data: the SQLite session store, the recorder thread, scenarios, metrics and scoring.
 # SQLite stays private to this folder.
 add_library(palpa_data
+  src/key_frames.cpp
   src/metrics.cpp
   src/process_identity.cpp
   src/recorder.cpp

@@ -43,11 +43,11 @@ set(PALPA_TEST_LIBS palpa_haptics)
 palpa_test(palpa_haptics_tests haptics/trajectory_test.cpp haptics/force_safety_test.cpp
   haptics/keyframe_script_test.cpp haptics/scripted_device_test.cpp
   haptics/tool_machine_test.cpp haptics/servo_loop_test.cpp haptics/mouse_device_test.cpp
-  haptics/replay_capture_test.cpp)
+  haptics/replay_capture_test.cpp haptics/damage_log_test.cpp)
 
 set(PALPA_TEST_LIBS palpa_data palpa_haptics)
 palpa_test(palpa_data_tests data/session_store_test.cpp data/recorder_test.cpp
-  data/scenario_test.cpp data/metrics_test.cpp data/scoring_test.cpp)
+  data/scenario_test.cpp data/metrics_test.cpp data/scoring_test.cpp data/key_frames_test.cpp)
 target_link_libraries(palpa_data_tests PRIVATE SQLite::SQLite3)
 target_sources(palpa_data_tests PRIVATE data/sample_spill_test.cpp)
 

@@ -5,6 +5,7 @@ find_package(VTK REQUIRED COMPONENTS CommonCore CommonDataModel CommonTransforms
              RenderingAnnotation InteractionStyle InteractionWidgets ChartsCore
              RenderingContext2D RenderingContextOpenGL2 ViewsContext2D IOImage IOOggTheora)
 add_library(palpa_ui
+  src/bruise.cpp
   src/force_bar.cpp
   src/lattice_scene.cpp
   src/organ_view.cpp

@@ -225,6 +225,9 @@ std::vector<Metric> computeMetrics(std::span<const core::ServoSample> samples,
   std::size_t contacts = 0;
   double maxStrain = 0.0;
   int starts = 0;
+  // The jaws' mistakes, one event bit a tick each: slips, and damage with its severity.
+  int slips = 0, crushes = 0, tears = 0;
+  double maxDamage = 0.0, crushSeverity = 0.0;
   for (const ServoSample& s : samples) {
     if (inContact(s)) {
       const double f = norm3(s.simForce_mN);
@@ -237,6 +240,17 @@ std::vector<Metric> computeMetrics(std::span<const core::ServoSample> samples,
     if (std::isfinite(s.maxStrain)) maxStrain = std::max(maxStrain, s.maxStrain);
     starts += (s.toolEvents & core::kGraspStarted) != 0;
     starts += (s.toolEvents & core::kContactStarted) != 0;
+    slips += (s.toolEvents & core::kSlipped) != 0;
+    if ((s.toolEvents & (core::kCrushed | core::kTorn)) != 0) {
+      // A damage without a finite severity counts at its threshold (1).
+      const double severity = std::isfinite(s.damage) ? std::max(s.damage, 1.0) : 1.0;
+      maxDamage = std::max(maxDamage, severity);
+      if ((s.toolEvents & core::kCrushed) != 0) {
+        ++crushes;
+        crushSeverity += severity;
+      }
+      tears += (s.toolEvents & core::kTorn) != 0;
+    }
   }
   const double n = static_cast<double>(std::max<std::size_t>(contacts, 1));
   // Time above safe counts every sample, in contact or not: any force above it is a violation.
@@ -255,6 +269,11 @@ std::vector<Metric> computeMetrics(std::span<const core::ServoSample> samples,
       {"peak_torque_Nmm", peakTorque_mNmm / 1000.0, "N*mm"},
       {"max_strain", maxStrain, "1"},
       {"grasp_count", static_cast<double>(starts), "1"},
+      {"slip_count", static_cast<double>(slips), "1"},
+      {"crush_count", static_cast<double>(crushes), "1"},
+      {"crush_severity", crushSeverity, "1"},
+      {"tear_count", static_cast<double>(tears), "1"},
+      {"max_damage", maxDamage, "1"},
       {"rms_jerk_mmps3", rmsJerk(samples, samplingStep(samples)), "mm/s^3"},
       {"task_progress", samples.empty() ? 0.0 : taskProgressSoFar(samples, task).back(), "1"},
   };

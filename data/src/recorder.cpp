@@ -109,6 +109,12 @@ void Recorder::take(const core::ServoSample& s) {
     std::string detail;
     if (bit == core::kGraspStarted || bit == core::kGraspEnded) {
       detail = "grasp " + std::to_string(s.graspId);
+    } else if (bit == core::kSlipped || bit == core::kCrushed || bit == core::kTorn) {
+      // Where the jaws held: "grasp 4 at (x, y, z) mm", and for damage its severity (the
+      // pressure or strain over its threshold): "... severity 1.50".
+      detail = "grasp " + std::to_string(s.graspId) + " at (" + fixed(s.contact_mm[0], 2) + ", " +
+               fixed(s.contact_mm[1], 2) + ", " + fixed(s.contact_mm[2], 2) + ") mm";
+      if (bit != core::kSlipped) detail += " severity " + fixed(s.damage, 3);
     }
     m_pendingEvents.push_back({t_us, kind, std::move(detail)});
   }

@@ -18,8 +18,8 @@ namespace fs = std::filesystem;
 using nlohmann::json;
 
 // The rubric's items, in the order the score lists them.
-const std::set<std::string> kWeightNames = {"completion", "force",      "time",
-                                            "economy",    "smoothness", "tissue"};
+const std::set<std::string> kWeightNames = {"completion", "force",  "time",  "economy",
+                                            "smoothness", "tissue", "damage"};
 const std::set<std::string> kTopFields = {"name",   "description",  "organ",   "task", "limits",
                                           "script", "rough_script", "weights", "model"};
 const std::set<std::string> kTaskFields = {"kind",        "target_mm", "direction",
@@ -162,6 +162,9 @@ std::map<std::string, double> parseWeights(const json& doc, const Reader& r) {
     sum += w;
   }
   if (!(sum > 0.0)) r.fail("'weights' must not all be zero");
+  // Damage is an item of every rubric: weights written before it (a scenario file or a
+  // session's snapshot) give it a tenth of the total, the others keeping their proportions.
+  if (weights.count("damage") == 0) weights["damage"] = sum / 9.0;
   return weights;
 }
 

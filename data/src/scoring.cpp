@@ -31,12 +31,18 @@ constexpr double kJerkReference_mmps3 = 1e4;
 constexpr double kStrainSafe = 0.2;
 constexpr double kStrainZero = 0.6;
 
-constexpr std::array<const char*, 6> kItems = {"completion", "force",      "time",
-                                               "economy",    "smoothness", "tissue"};
+// Damage: 1 without any; each crush costs kCrushCost times its severity (the pressure over the
+// crush threshold, 1 at it), so four crushes at the threshold leave nothing; a tear scores 0,
+// since a torn organ is a failed task. Slips do no damage and cost nothing here (the task's
+// progress and time pay for them); the reason counts them.
+constexpr double kCrushCost = 0.25;
+
+constexpr std::array<const char*, 7> kItems = {"completion", "force",  "time",  "economy",
+                                               "smoothness", "tissue", "damage"};
 // The task criterion, the only one not scaled by the task's completion.
 constexpr std::size_t kCompletionItem = 0;
 // Used when the scenario gives no weights (its header's example).
-constexpr std::array<double, 6> kDefaultWeights = {40, 25, 10, 10, 5, 10};
+constexpr std::array<double, 7> kDefaultWeights = {35, 25, 10, 10, 5, 5, 10};
 
 std::string num(double value) {
   std::ostringstream out;
@@ -127,6 +133,27 @@ Graded tissue(std::span<const Metric> m) {
                      percent(kStrainSafe)};
 }
 
+// s = 0 after a tear, else clamp(1 - kCrushCost * sum of the crushes' severities, 0, 1).
+Graded damage(std::span<const Metric> m) {
+  const double crushes = metricValue(m, "crush_count");
+  const double severity = metricValue(m, "crush_severity");
+  const double tears = metricValue(m, "tear_count");
+  if (!std::isfinite(crushes) || !std::isfinite(severity) || !std::isfinite(tears)) {
+    return {0.0, "no damage metrics"};
+  }
+  const double slips = metricValue(m, "slip_count");
+  const auto times = [](double n, const char* what) {
+    return num(n) + " " + what + (n == 1.0 ? "" : "s");
+  };
+  const std::string slipped =
+      std::isfinite(slips) && slips > 0.0 ? ", " + times(slips, "slip") : "";
+  const std::string crushed =
+      times(crushes, "crush") + " (severity " + num(severity) + ", " + num(kCrushCost) + " a unit)";
+  if (tears > 0.0) return {0.0, times(tears, "tear") + ", " + crushed + slipped};
+  if (!(crushes > 0.0)) return {1.0, "no crush or tear" + slipped};
+  return {std::clamp(1.0 - kCrushCost * severity, 0.0, 1.0), crushed + slipped};
+}
+
 // The fraction of the task done, 0..1, that scales every item but completion: the metric
 // task_progress (the pulled distance, twist angle or press depth over the scenario's, for a
 // grasp or probe contact taken within the target's tolerance; 0 without one), 0 if absent.
@@ -165,12 +192,15 @@ Score scoreSession(std::span<const Metric> metrics, const Scenario& scenario) {
     for (double w : weights) sum += w;
   }
 
-  const std::array<Graded, kItems.size()> graded = {
-      completion(metrics, scenario), force(metrics, scenario),
-      time(metrics, scenario),       economy(metrics),
-      smoothness(metrics),           tissue(metrics)};
-  // Only work done counts: force, time, economy, smoothness and tissue grade how the task was
-  // done, so each earns its points in proportion to how much of it was (a session that never
+  const std::array<Graded, kItems.size()> graded = {completion(metrics, scenario),
+                                                    force(metrics, scenario),
+                                                    time(metrics, scenario),
+                                                    economy(metrics),
+                                                    smoothness(metrics),
+                                                    tissue(metrics),
+                                                    damage(metrics)};
+  // Only work done counts: force, time, economy, smoothness, tissue and damage grade how the task
+  // was done, so each earns its points in proportion to how much of it was (a session that never
   // took hold of the target earns nothing for keeping its force low). The completion item
   // grades that fraction itself and is not scaled again.
   Score score;

@@ -190,6 +190,7 @@ void ServoLoop::tick() noexcept {
   m_latestSample.back() = sample;
   m_latestSample.publish();
   m_samples.push(sample);
+  m_damage.record(sample);
   m_ticks.store(tickIndex + 1, std::memory_order_relaxed);
 }
 

@@ -162,6 +162,63 @@ TEST_F(ScoreCommand, EveryScenariosCarefulRunScoresTwentyPointsAboveItsRoughOne)
   }
 }
 
+// A run that tears the tissue (the sphere's top pulled 60 mm, three times the task) scores
+// lower than the careful one: its damage item scores 0, the careful one's 1, and the tear is
+// recorded with where the jaws held and its severity. It needs the jaws' mechanics (slip,
+// crush and tear in the tools); until they set the events it skips.
+TEST_F(ScoreCommand, ARunThatCrushesOrTearsScoresLowerThanACarefulOne) {
+  const std::string db = path("d.db");
+  const std::string script = write("tear.json", R"({"start": {"position_mm": [0, 0, 65]},
+    "steps": [{"grasp_at_mm": [0, 0, 46], "approach_s": 0.5},
+    {"move_mm": [0, 0, 60], "over_s": 1.5}, {"hold_s": 0.3}, {"release": true},
+    {"hold_s": 0.5}]})");
+  const Result careful = run("score --scenario sphere_retract --trainee c --quiet --db " + db +
+                             " --json " + path("careful.json"));
+  ASSERT_EQ(careful.exitCode, 0) << careful.output;
+  const Result rough = run("score --scenario sphere_retract --trainee r --quiet --script " +
+                           script + " --db " + db + " --json " + path("torn.json"));
+  ASSERT_EQ(rough.exitCode, 0) << rough.output;
+  const long long damage =
+      count(db, "SELECT count(*) FROM events WHERE session_id = 2 AND kind IN ('crush', 'tear')");
+  if (damage == 0) {
+    GTEST_SKIP() << "the 60 mm pull recorded no crush nor tear: the jaws' mechanics (slip, "
+                    "crush, tear) are not in this build yet";
+  }
+  const json c = readJson(path("careful.json"));
+  const json t = readJson(path("torn.json"));
+  auto damageItem = [](const json& doc) {
+    for (const json& item : doc["score"]["items"]) {
+      if (item["name"] == "damage") return item;
+    }
+    return json();
+  };
+  EXPECT_EQ(c["metrics"]["tear_count"]["value"].get<double>(), 0.0);
+  EXPECT_EQ(c["metrics"]["crush_count"]["value"].get<double>(), 0.0);
+  EXPECT_EQ(damageItem(c)["subscore"].get<double>(), 1.0);
+  const double tears = t["metrics"]["tear_count"]["value"].get<double>();
+  const double crushes = t["metrics"]["crush_count"]["value"].get<double>();
+  EXPECT_EQ(tears + crushes, static_cast<double>(damage));
+  EXPECT_GE(t["metrics"]["max_damage"]["value"].get<double>(), 1.0);
+  if (tears > 0.0) {
+    EXPECT_EQ(damageItem(t)["subscore"].get<double>(), 0.0);
+  } else {
+    EXPECT_LT(damageItem(t)["subscore"].get<double>(), 1.0);
+  }
+  EXPECT_LT(damageItem(t)["points"].get<double>(), damageItem(c)["points"].get<double>());
+  EXPECT_LT(t["score"]["total"].get<double>(), c["score"]["total"].get<double>());
+  // Where and how bad, as the events say it.
+  const std::string detail = query(
+      db, "SELECT detail FROM events WHERE session_id = 2 AND kind IN ('crush', 'tear') LIMIT 1");
+  unsigned long long grasp = 0;
+  double x = 0, y = 0, z = 0, severity = 0;
+  ASSERT_EQ(std::sscanf(detail.c_str(), "grasp %llu at (%lf, %lf, %lf) mm severity %lf", &grasp, &x,
+                        &y, &z, &severity),
+            5)
+      << detail;
+  EXPECT_GE(severity, 1.0);
+  EXPECT_GT(z, 40.0);  // above the sphere's top at 45 mm, pulled up: where the jaws held
+}
+
 TEST_F(ScoreCommand, ASessionThatNeverTouchesTheOrganScoresZero) {
   // The tool waved above the sphere (top at 45 mm) and never grasped: only work done counts,
   // so nothing scores, although the force never exceeded the safe force.

@@ -5,6 +5,7 @@
 #include <vtkPNGReader.h>
 
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
@@ -178,6 +179,57 @@ TEST_F(ViewCommands, SnapshotsAtRestAndMidPullDifferMostWhereThePullIs) {
   EXPECT_GT(strongAbove, 100);
   EXPECT_LE(strongBelow, 0.05 * strongAbove);
   EXPECT_EQ(changedBase, 0);
+}
+
+// A crush recorded mid-pull (written into the samples of a second, identical session, as the
+// jaws would record one) is bruised in the review from its tick on: the same image before it,
+// a purple patch on the sphere's top after it, there still once the grasp has let go.
+TEST_F(ViewCommands, AReviewShowsARecordedCrushAsABruiseFromItsTimeOn) {
+  const std::string db = recordSphere();
+  ASSERT_EQ(run("score --scenario sphere_retract --trainee viewer --quiet --db " + db).exitCode, 0);
+  const std::string sql =
+      "UPDATE samples SET tool_events = tool_events | 1024, damage = 2.0 "
+      "WHERE session_id = 2 AND tick = 1500";
+  ASSERT_EQ(std::system(("sqlite3 " + db + " \"" + sql + "\"").c_str()), 0);
+  auto snapshot = [&](int session, const char* at) {
+    const std::string png = path("s" + std::to_string(session) + "_" + at + ".png");
+    const Result r = run("review --session " + std::to_string(session) + " --size 400x320 --db " +
+                         db + " --snapshot " + png + " --at " + at);
+    EXPECT_EQ(r.exitCode, 0) << r.output;
+    return readPng(png);
+  };
+  struct Patch {
+    int pixels = 0, greener = 0, x0 = 1 << 20, x1 = -1, y0 = 1 << 20, y1 = -1;
+  };
+  auto patch = [](const Png& clean, const Png& bruised) {
+    Patch p;
+    for (int y = 0; y < clean.height; ++y) {
+      for (int x = 0; x < clean.width; ++x) {
+        int d = 0;
+        for (int c = 0; c < 3; ++c)
+          d = std::max(d, std::abs(clean.at(x, y, c) - bruised.at(x, y, c)));
+        if (d <= 8) continue;
+        ++p.pixels;
+        if (bruised.at(x, y, 1) > clean.at(x, y, 1)) ++p.greener;
+        p.x0 = std::min(p.x0, x);
+        p.x1 = std::max(p.x1, x);
+        p.y0 = std::min(p.y0, y);
+        p.y1 = std::max(p.y1, y);
+      }
+    }
+    return p;
+  };
+  EXPECT_EQ(snapshot(1, "1.2").rgb, snapshot(2, "1.2").rgb);  // before the crush
+  for (const char* at : {"1.8", "3.3"}) {
+    SCOPED_TRACE(at);
+    const Patch p = patch(snapshot(1, at), snapshot(2, at));
+    EXPECT_GT(p.pixels, 30);
+    EXPECT_EQ(p.greener, 0);  // darker, purple: never greener
+    // One small patch: a 5 mm bruise on a 90 mm sphere filling about half the view.
+    EXPECT_LT(p.x1 - p.x0, 400 / 6);
+    EXPECT_LT(p.y1 - p.y0, 320 / 6);
+    EXPECT_GT(p.y0, 320 / 3);  // on the sphere's top half, not its base
+  }
 }
 
 TEST_F(ViewCommands, TimelineSeeksTheSampleAtOrBeforeTheTime) {

@@ -295,6 +295,32 @@ TEST(MetricsTest, GraspCountCountsStarts) {
   EXPECT_NEAR(metricValue(m, "task_progress"), 0.05, 1e-9);
 }
 
+// Slips, crushes and tears are counted once per event bit; the crushes' severities add up, and
+// the largest severity of either is max_damage.
+TEST(MetricsTest, DamageEventsAreCountedWithTheirSeverity) {
+  std::vector<ServoSample> samples;
+  appendPull(samples, Eigen::Vector3d(0, 0, 45), Eigen::Vector3d(0, 0, 0.02), 500);
+  const std::vector<Metric> clean = computeMetrics(samples, retractScenario());
+  for (const char* name :
+       {"slip_count", "crush_count", "crush_severity", "tear_count", "max_damage"}) {
+    EXPECT_EQ(metricValue(clean, name), 0.0) << name;
+  }
+  samples[100].toolEvents |= core::kCrushed;
+  samples[100].damage = 1.25;
+  samples[200].toolEvents |= core::kCrushed;
+  samples[200].damage = 2.5;
+  samples[300].toolEvents |= core::kSlipped;
+  samples[400].toolEvents |= core::kTorn;
+  samples[400].damage = 1.75;
+  samples[450].damage = 9.0;  // no event on the tick: not damage
+  const std::vector<Metric> m = computeMetrics(samples, retractScenario());
+  EXPECT_EQ(metricValue(m, "slip_count"), 1.0);
+  EXPECT_EQ(metricValue(m, "crush_count"), 2.0);
+  EXPECT_EQ(metricValue(m, "crush_severity"), 3.75);
+  EXPECT_EQ(metricValue(m, "tear_count"), 1.0);
+  EXPECT_EQ(metricValue(m, "max_damage"), 2.5);
+}
+
 TEST(MetricsTest, GraspFarFromTheTargetMakesNoProgress) {
   // A clean 20 mm pull, but taken 30 mm beside the target (tolerance 10 mm).
   std::vector<ServoSample> samples;
@@ -402,7 +428,9 @@ TEST(MetricsTest, StrainUnitsAndAbsentMetrics) {
       {"time_above_safe_s", "s"},  {"force_time_above_safe_Ns", "N*s"},
       {"peak_torque_Nmm", "N*mm"}, {"max_strain", "1"},
       {"grasp_count", "1"},        {"rms_jerk_mmps3", "mm/s^3"},
-      {"task_progress", "1"}};
+      {"slip_count", "1"},         {"crush_count", "1"},
+      {"crush_severity", "1"},     {"tear_count", "1"},
+      {"max_damage", "1"},         {"task_progress", "1"}};
   ASSERT_EQ(m.size(), units.size());
   for (const Metric& metric : m) {
     ASSERT_TRUE(units.count(metric.name)) << metric.name;

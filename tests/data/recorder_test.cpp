@@ -14,6 +14,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <thread>
@@ -201,6 +202,57 @@ TEST(Recorder, DerivesEventsFromTheSamplesBits) {
     EXPECT_EQ(events[k].kind, expected[k].kind) << k;
     EXPECT_EQ(events[k].detail, expected[k].detail) << k;
   }
+}
+
+// Slip, crush and tear events say where the jaws held and, for damage, how far over its
+// threshold, in a form a reader parses back (here with sscanf) to the recorded values.
+TEST(Recorder, DamageEventsCarryTheirPositionAndSeverity) {
+  TempDir dir;
+  const std::string path = dir.file("d.db");
+  const std::int64_t session = beginSessionIn(path);
+  core::SpscRing<core::ServoSample> ring(1024);
+  Recorder recorder(path, session, ring);
+  for (std::uint64_t k = 0; k < 50; ++k) {
+    core::ServoSample s = sampleAt(k);
+    s.time_s = static_cast<double>(k) * 1e-3;
+    s.toolEvents = 0;
+    s.graspId = 7;
+    s.contact_mm[0] = -21.25;
+    s.contact_mm[1] = 3.5 + static_cast<double>(k);
+    s.contact_mm[2] = 51.375;
+    if (k == 10) s.toolEvents = core::kSlipped;
+    if (k == 20) {
+      s.toolEvents = core::kCrushed;
+      s.damage = 1.625;
+    }
+    if (k == 30) {
+      s.toolEvents = core::kTorn | core::kGraspEnded;
+      s.damage = 1.0625;
+    }
+    push(ring, s);
+  }
+  recorder.flush();
+  SessionStore store(path);
+  const std::vector<SessionEvent> events = store.events(session);
+  ASSERT_EQ(events.size(), 4u);
+  EXPECT_EQ(events[0].kind, "slip");
+  EXPECT_EQ(events[0].detail, "grasp 7 at (-21.25, 13.50, 51.38) mm");
+  EXPECT_EQ(events[1].kind, "crush");
+  EXPECT_EQ(events[1].t_us, 20000);
+  EXPECT_EQ(events[1].detail, "grasp 7 at (-21.25, 23.50, 51.38) mm severity 1.625");
+  EXPECT_EQ(events[2].kind, "grasp_end");
+  EXPECT_EQ(events[3].kind, "tear");
+  unsigned long long grasp = 0;
+  double x = 0, y = 0, z = 0, severity = 0;
+  ASSERT_EQ(std::sscanf(events[3].detail.c_str(), "grasp %llu at (%lf, %lf, %lf) mm severity %lf",
+                        &grasp, &x, &y, &z, &severity),
+            5)
+      << events[3].detail;
+  EXPECT_EQ(grasp, 7u);
+  EXPECT_NEAR(x, -21.25, 1e-9);
+  EXPECT_NEAR(y, 33.5, 1e-9);
+  EXPECT_NEAR(z, 51.375, 0.0051);  // to 10 um
+  EXPECT_NEAR(severity, 1.0625, 0.0005);
 }
 
 TEST(Recorder, EdgesCarryAcrossFlushesAndRingLossIsRecorded) {

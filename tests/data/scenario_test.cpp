@@ -78,8 +78,11 @@ TEST(ScenarioTest, ParsesEveryFieldInItsUnits) {
   EXPECT_EQ(s.safeForce_mN, 1500.0);  // N in the file, mN inside
   EXPECT_EQ(s.timeLimit_s, 6.0);
   EXPECT_EQ(s.scriptPath, "/data/scripts/pull.json");  // relative to the scenario's folder
-  EXPECT_EQ(s.weights.size(), 2u);
+  EXPECT_EQ(s.weights.size(), 3u);  // and damage, a tenth of the total
   EXPECT_EQ(s.weights.at("force"), 50.0);
+  EXPECT_NEAR(s.weights.at("damage") * 10.0,
+              s.weights.at("force") + s.weights.at("completion") + s.weights.at("damage"),
+              1e-9);
   EXPECT_EQ(s.sourcePath, "/data/scenarios/custom.json");
 }
 
@@ -97,6 +100,29 @@ TEST(ScenarioTest, OptionalFieldsTakeTheirDefaults) {
   EXPECT_TRUE(s.roughScriptPath.empty());
   EXPECT_TRUE(s.weights.empty());
   EXPECT_EQ(s.model, core::GraspModel::Tissue);
+}
+
+// Weights written before damage was an item (an old file, a session's snapshot) give it a tenth
+// of the rubric, the others keeping their proportions; the snapshot then carries it.
+TEST(ScenarioTest, WeightsWithoutDamageGiveItATenth) {
+  const Scenario s = parseScenario(R"({"name": "t", "organ": "liver",
+      "task": {"kind": "retract", "target_mm": [0, 0, 0], "distance_mm": 20},
+      "limits": {"safe_force_N": 2, "time_s": 8},
+      "weights": {"completion": 40, "force": 25, "time": 10, "economy": 10,
+                  "smoothness": 5, "tissue": 10}})",
+                                   "old.json");
+  ASSERT_EQ(s.weights.count("damage"), 1u);
+  double total = 0.0;
+  for (const auto& [item, w] : s.weights) total += w;
+  EXPECT_NEAR(s.weights.at("damage") / total, 0.1, 1e-12);
+  EXPECT_NEAR(s.weights.at("completion") / total, 0.9 * 0.4, 1e-12);
+  const Scenario again = parseScenario(scenarioJson(s), "snapshot");
+  EXPECT_EQ(again.weights, s.weights);
+  EXPECT_THROW(parseScenario(R"({"name": "t", "organ": "liver",
+      "task": {"kind": "retract", "target_mm": [0, 0, 0], "distance_mm": 20},
+      "limits": {"safe_force_N": 2, "time_s": 8}, "weights": {"damage": -1}})",
+                             "bad.json"),
+               LoadError);
 }
 
 TEST(ScenarioTest, TheModelIsTissueOrPaperAndKeptInTheSnapshot) {
@@ -226,6 +252,12 @@ TEST(ScenarioTest, AllBuiltInScenariosLoad) {
     ASSERT_FALSE(s.roughScriptPath.empty());
     EXPECT_NO_THROW(haptics::loadKeyframeScript(s.roughScriptPath));
     EXPECT_FALSE(s.weights.empty());
+    // Damage is a tenth of every built-in rubric, given in the file itself.
+    double total = 0.0;
+    for (const auto& [item, w] : s.weights) total += w;
+    EXPECT_EQ(total, 100.0);
+    ASSERT_EQ(s.weights.count("damage"), 1u);
+    EXPECT_EQ(s.weights.at("damage"), 10.0);
     // The same file by path.
     EXPECT_EQ(resolveScenario(s.sourcePath).name, name);
   }

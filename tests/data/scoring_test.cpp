@@ -38,7 +38,9 @@ std::vector<Metric> perfect() {
           {"time_above_safe_s", 0.0, "s"},  {"force_time_above_safe_Ns", 0.0, "N*s"},
           {"peak_torque_Nmm", 3.0, "N*mm"}, {"max_strain", 0.1, "1"},
           {"grasp_count", 1.0, "1"},        {"rms_jerk_mmps3", 0.0, "mm/s^3"},
-          {"task_progress", 1.0, "1"}};
+          {"slip_count", 0.0, "1"},         {"crush_count", 0.0, "1"},
+          {"crush_severity", 0.0, "1"},     {"tear_count", 0.0, "1"},
+          {"max_damage", 0.0, "1"},         {"task_progress", 1.0, "1"}};
 }
 
 std::vector<Metric> with(std::vector<Metric> metrics, const std::string& name, double value) {
@@ -63,9 +65,9 @@ double subscore(const std::vector<Metric>& metrics, const std::string& name,
 TEST(ScoringTest, PerfectMetricsScoreOneHundred) {
   const Score score = scoreSession(perfect(), scenario());
   EXPECT_NEAR(score.total, 100.0, 1e-9);
-  ASSERT_EQ(score.items.size(), 6u);
-  const std::vector<std::string> names = {"completion", "force",      "time",
-                                          "economy",    "smoothness", "tissue"};
+  ASSERT_EQ(score.items.size(), 7u);
+  const std::vector<std::string> names = {"completion", "force",  "time",  "economy",
+                                          "smoothness", "tissue", "damage"};
   for (std::size_t i = 0; i < names.size(); ++i) {
     EXPECT_EQ(score.items[i].name, names[i]);
     EXPECT_EQ(score.items[i].subscore, 1.0) << names[i];
@@ -97,10 +99,11 @@ TEST(ScoringTest, WeightsNormalise) {
   // Scaling every weight changes nothing.
   for (auto& [name, w] : s.weights) w *= 7.0;
   EXPECT_NEAR(scoreSession(with(perfect(), "time_above_safe_s", 0.5), s).total, 87.5, 1e-9);
-  // No weights at all: the defaults, 40/25/10/10/5/10.
+  // No weights at all: the defaults, 35/25/10/10/5/5/10.
   s.weights.clear();
   const Score defaults = scoreSession(perfect(), s);
-  EXPECT_NEAR(item(defaults, "completion").weight, 0.40, 1e-12);
+  EXPECT_NEAR(item(defaults, "completion").weight, 0.35, 1e-12);
+  EXPECT_NEAR(item(defaults, "damage").weight, 0.10, 1e-12);
   EXPECT_NEAR(item(defaults, "force").weight, 0.25, 1e-12);
   EXPECT_NEAR(defaults.total, 100.0, 1e-9);
 }
@@ -169,6 +172,37 @@ std::vector<Metric> flawed(double progress) {
   m = with(m, "rms_jerk_mmps3", 4000.0);
   m = with(m, "max_strain", 0.3);
   return m;
+}
+
+// Damage: 1 without any, a quarter of a unit of severity per crush (1 at the threshold), 0
+// once torn; slips cost nothing here but are told.
+TEST(ScoringTest, DamageLosesAQuarterPerUnitOfCrushSeverityAndAllOfItToATear) {
+  EXPECT_EQ(subscore(perfect(), "damage"), 1.0);
+  const std::vector<Metric> crushed =
+      with(with(perfect(), "crush_count", 1.0), "crush_severity", 1.5);
+  EXPECT_NEAR(subscore(crushed, "damage"), 1.0 - 0.25 * 1.5, 1e-12);
+  // A second crush costs more: severities add.
+  const std::vector<Metric> twice =
+      with(with(perfect(), "crush_count", 2.0), "crush_severity", 1.5 + 2.0);
+  EXPECT_NEAR(subscore(twice, "damage"), 1.0 - 0.25 * 3.5, 1e-12);
+  EXPECT_EQ(subscore(with(twice, "crush_severity", 4.0), "damage"), 0.0);
+  EXPECT_EQ(subscore(with(perfect(), "tear_count", 1.0), "damage"), 0.0);
+  EXPECT_EQ(subscore(with(perfect(), "slip_count", 2.0), "damage"), 1.0);
+  Scenario s = scenario();
+  s.weights["damage"] = 10.0;  // of 110
+  const Score careful = scoreSession(perfect(), s);
+  const Score rough = scoreSession(crushed, s);
+  const Score torn = scoreSession(with(crushed, "tear_count", 1.0), s);
+  EXPECT_NEAR(careful.total - rough.total, 100.0 * 10.0 / 110.0 * 0.375, 1e-9);
+  EXPECT_NEAR(careful.total - torn.total, 100.0 * 10.0 / 110.0, 1e-9);
+  EXPECT_EQ(item(rough, "damage").reason, "1 crush (severity 1.5, 0.25 a unit)");
+  EXPECT_EQ(item(scoreSession(with(crushed, "slip_count", 2.0), s), "damage").reason,
+            "1 crush (severity 1.5, 0.25 a unit), 2 slips");
+  EXPECT_EQ(item(torn, "damage").reason, "1 tear, 1 crush (severity 1.5, 0.25 a unit)");
+  EXPECT_EQ(item(careful, "damage").reason, "no crush or tear");
+  // Like every item but completion, scaled by the task done.
+  const Score half = scoreSession(with(perfect(), "task_progress", 0.5), s);
+  EXPECT_NEAR(item(half, "damage").points, 0.5 * item(careful, "damage").points, 1e-12);
 }
 
 TEST(ScoringTest, TotalIsTheSumOfThePoints) {
@@ -248,7 +282,7 @@ TEST(ScoringTest, JsonHoldsTotalAndItems) {
   const Score score = scoreSession(with(perfect(), "task_progress", 0.5), scenario());
   const nlohmann::json doc = nlohmann::json::parse(scoreJson(score));
   EXPECT_NEAR(doc.at("total").get<double>(), score.total, 1e-12);
-  ASSERT_EQ(doc.at("items").size(), 6u);
+  ASSERT_EQ(doc.at("items").size(), 7u);
   const nlohmann::json& first = doc.at("items")[0];
   EXPECT_EQ(first.at("name"), "completion");
   EXPECT_NEAR(first.at("weight").get<double>(), 0.4, 1e-12);
@@ -351,7 +385,8 @@ TEST(ScoringTest, NoContactScoresZeroForEveryScenarioKind) {
     // The stored breakdown says the same.
     EXPECT_EQ(r.breakdown.at("total").get<double>(), 0.0) << name;
     EXPECT_EQ(r.breakdown.at("completion").get<double>(), 0.0) << name;
-    ASSERT_EQ(r.breakdown.at("items").size(), 6u) << name;
+    EXPECT_EQ(item(r.score, "damage").subscore, 1.0) << name;
+    ASSERT_EQ(r.breakdown.at("items").size(), 7u) << name;
     for (const nlohmann::json& i : r.breakdown.at("items")) {
       EXPECT_EQ(i.at("points").get<double>(), 0.0) << name << " " << i.at("name");
       EXPECT_EQ(i.at("completion_factor").get<double>(), i.at("name") == "completion" ? 1.0 : 0.0)

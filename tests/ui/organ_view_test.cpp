@@ -246,6 +246,92 @@ TEST(LatticeScene, PulledSnapshotDiffersOnlyWhereTheOrganIsPulled) {
   EXPECT_EQ(again.rgb, rest.rgb);
 }
 
+// The pixels that differ by more than `threshold` in any channel between two images, and the
+// bounding box of the projection of a cube of half-size `half_mm` about world point `centre`.
+struct Changed {
+  int inside = 0, outside = 0;
+};
+Changed changedAround(OrganView& view, const Image& a, const Image& b,
+                      const Eigen::Vector3d& centre, double half_mm, int threshold = 8) {
+  double x0 = 1e9, x1 = -1e9, y0 = 1e9, y1 = -1e9;
+  for (int c = 0; c < 8; ++c) {
+    const Eigen::Vector3d corner =
+        centre + half_mm * Eigen::Vector3d((c & 1) != 0 ? 1 : -1, (c & 2) != 0 ? 1 : -1,
+                                           (c & 4) != 0 ? 1 : -1);
+    const Eigen::Vector2d d = project(view, corner);
+    x0 = std::min(x0, d.x());
+    x1 = std::max(x1, d.x());
+    y0 = std::min(y0, d.y());
+    y1 = std::max(y1, d.y());
+  }
+  Changed out;
+  for (int y = 0; y < a.height; ++y) {
+    for (int x = 0; x < a.width; ++x) {
+      int diff = 0;
+      for (int c = 0; c < 3; ++c) diff = std::max(diff, std::abs(a.at(x, y, c) - b.at(x, y, c)));
+      if (diff <= threshold) continue;
+      (x >= x0 && x <= x1 && y >= y0 && y <= y1 ? out.inside : out.outside) += 1;
+    }
+  }
+  return out;
+}
+
+// A crush where the jaws held the pulled sphere: the bruise is coloured on the deformed surface
+// around that point (within the bruise's 5 mm, widened by a triangle's edge that the colour
+// blends over), nowhere else; it stays with the tissue back at rest; a tear is darker and
+// redder than a crush there.
+TEST(LatticeScene, ABruiseColoursTheSurfaceWhereTheJawsHeldAndMovesWithIt) {
+  PulledSphere s;
+  OrganView view(smallView());
+  view.showLattice(false);
+  LatticeScene scene(view, s.mesh);
+  view.fitCamera();
+  scene.show(s.snapshot, s.grasp.lattice(), s.start.build.marked);
+  const Image pulled = grab(view);
+  // Where the jaws hold: the surface vertex nearest the pulled tip.
+  const Eigen::Vector3d tip = s.tip.position + Eigen::Vector3d(0, 0, 12.0);
+  const Eigen::Matrix3Xd& shown = scene.surface()->positions();
+  Eigen::Index nearest = 0;
+  (shown.colwise() - tip).colwise().squaredNorm().minCoeff(&nearest);
+  const Eigen::Vector3d held = shown.col(nearest);
+  ASSERT_GT(held.z(), 52.0);  // pulled well up from the top at 45 mm
+  const Eigen::Vector3d rest = scene.restPoint(held);
+  EXPECT_NEAR(rest.z(), 45.0, 1.0);  // the same tissue, at rest on the sphere's top
+  Bruise crush;
+  crush.at_mm = rest;
+  crush.severity = 1.5;
+  view.setBruises(std::span<const Bruise>(&crush, 1));
+  const Image crushed = grab(view);
+  const Changed moved = changedAround(view, pulled, crushed, held, 5.0 + 6.0);
+  EXPECT_GT(moved.inside, 40);
+  EXPECT_EQ(moved.outside, 0);
+  // Purple: darker in every channel at its centre, green the most.
+  const Eigen::Vector2d c = project(view, held);
+  const int cx = static_cast<int>(std::lround(c.x())), cy = static_cast<int>(std::lround(c.y()));
+  EXPECT_LT(crushed.at(cx, cy, 1), pulled.at(cx, cy, 1) - 30);
+  EXPECT_LT(crushed.at(cx, cy, 0), pulled.at(cx, cy, 0));
+  // A tear there instead: darker and redder (less green and blue for its red).
+  Bruise tear = crush;
+  tear.tear = true;
+  view.setBruises(std::span<const Bruise>(&tear, 1));
+  const Image torn = grab(view);
+  EXPECT_LT(torn.at(cx, cy, 0) + torn.at(cx, cy, 1) + torn.at(cx, cy, 2),
+            crushed.at(cx, cy, 0) + crushed.at(cx, cy, 1) + crushed.at(cx, cy, 2));
+  EXPECT_LT(torn.at(cx, cy, 2), crushed.at(cx, cy, 2));
+  // Back at rest (the grasp let go, the organ's own coarser mesh): the bruise stays, at the
+  // top of the sphere where the tissue is now.
+  scene.showRest();
+  const Image restImage = grab(view);
+  view.setBruises({});
+  const Image clean = grab(view);
+  const Changed atRest = changedAround(view, clean, restImage, rest, 2.0 * 6.0 + 6.0);
+  EXPECT_GT(atRest.inside, 40);
+  EXPECT_EQ(atRest.outside, 0);
+  // The same list again changes nothing; an empty one restores the flesh exactly.
+  view.setBruises(std::span<const Bruise>(&tear, 1));
+  EXPECT_EQ(grab(view).rgb, restImage.rgb);
+}
+
 TEST(LatticeScene, OverlayDrawsTheLatticeAndToggles) {
   PulledSphere s;
   OrganView view(smallView());

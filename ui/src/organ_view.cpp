@@ -26,7 +26,9 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <limits>
 #include <stdexcept>
+#include <vector>
 
 #include "force_bar.h"
 #include "task_overlay.h"
@@ -180,6 +182,11 @@ struct OrganView::Impl {
   vtkNew<vtkTextActor> message, card;
   vtkNew<vtkActor> tray;
   vtkNew<vtkPoints> trayPoints;
+  // The surface's colours: the flesh of each vertex and its rest position (3 x #vertices),
+  // and the bruises coloured over them.
+  vtkNew<vtkUnsignedCharArray> colours;
+  Eigen::Matrix3Xd flesh, rest;
+  std::vector<Bruise> bruises;
   std::unique_ptr<TaskOverlay> task;
   std::unique_ptr<ForceBar> forceBar;
   bool haveLattice = false;
@@ -413,20 +420,50 @@ void OrganView::setSurface(const core::TriangleMesh& topology, const Eigen::Matr
   }
   v.surface->SetPolys(polys);
   // The flesh's mottling, fixed to the tissue where it lies now, so that it moves with it.
-  vtkNew<vtkUnsignedCharArray> colours;
-  colours->SetNumberOfComponents(3);
-  colours->SetName("Colors");
-  colours->SetNumberOfTuples(positions.cols());
-  for (Eigen::Index i = 0; i < positions.cols(); ++i) {
-    const Eigen::Vector3d c = fleshColour(positions.col(i));
-    colours->SetTuple3(i, 255.0 * c.x(), 255.0 * c.y(), 255.0 * c.z());
-  }
-  v.surface->GetPointData()->SetScalars(colours);
+  v.flesh.resize(3, positions.cols());
+  for (Eigen::Index i = 0; i < positions.cols(); ++i)
+    v.flesh.col(i) = fleshColour(positions.col(i));
+  v.rest = topology.positions();
+  colourSurface();
   if (v.restMin == v.restMax) {
     v.restMin = positions.rowwise().minCoeff();
     v.restMax = positions.rowwise().maxCoeff();
   }
   moveSurface(positions, normals);
+}
+
+void OrganView::setBruises(std::span<const Bruise> bruises) {
+  Impl& v = *m_impl;
+  if (std::equal(bruises.begin(), bruises.end(), v.bruises.begin(), v.bruises.end())) return;
+  v.bruises.assign(bruises.begin(), bruises.end());
+  colourSurface();
+}
+
+void OrganView::colourSurface() {
+  Impl& v = *m_impl;
+  // Each bruise's spread on this mesh: at least twice the distance from its centre to the
+  // nearest vertex, so that a bruise between the coarse vertices of the organ at rest still
+  // colours the nearest (to 56% of its strength) rather than vanishing.
+  std::vector<double> radii;
+  for (const Bruise& b : v.bruises) {
+    double nearest = std::numeric_limits<double>::infinity();
+    for (Eigen::Index i = 0; i < v.rest.cols(); ++i) {
+      nearest = std::min(nearest, (v.rest.col(i) - b.at_mm).norm());
+    }
+    radii.push_back(std::max(b.radius_mm, 2.0 * nearest));
+  }
+  v.colours->SetNumberOfComponents(3);
+  v.colours->SetName("Colors");
+  v.colours->SetNumberOfTuples(v.flesh.cols());
+  for (Eigen::Index i = 0; i < v.flesh.cols(); ++i) {
+    const Eigen::Vector3d c = v.bruises.empty()
+                                  ? Eigen::Vector3d(v.flesh.col(i))
+                                  : bruisedColour(v.flesh.col(i), v.rest.col(i), v.bruises, radii);
+    v.colours->SetTuple3(i, 255.0 * c.x(), 255.0 * c.y(), 255.0 * c.z());
+  }
+  v.colours->Modified();
+  v.surface->GetPointData()->SetScalars(v.colours);
+  v.surface->Modified();
 }
 
 void OrganView::moveSurface(const Eigen::Matrix3Xd& positions, const Eigen::Matrix3Xd& normals) {

@@ -23,6 +23,11 @@ namespace palpa::data {
 //   peak_torque_Nmm       of the tissue's torque
 //   max_strain            the lattice's largest spring strain (tissue damage proxy)
 //   grasp_count           grasps and probe contacts started
+//   slip_count            the times the tissue slid out of the jaws (kSlipped)
+//   crush_count, tear_count   the jaws' crushes (kCrushed) and tears (kTorn)
+//   crush_severity        the sum of the crushes' severities (the sample's damage: the pressure
+//                         over the crush threshold, >= 1)
+//   max_damage            the largest severity of a crush or tear (0 without any)
 //   rms_jerk_mmps3        RMS of the tip's third derivative (smoothness; lower is smoother)
 //   task_progress         0..1: how much of the task was achieved (pulled distance,
 //                         twist angle or press depth over the scenario's), 0 without a grasp
@@ -31,7 +36,8 @@ std::vector<Metric> computeMetrics(std::span<const core::ServoSample> samples,
                                    const Scenario& scenario);
 
 struct ScoreItem {
-  std::string name;        // "completion", "force", "time", "economy", "smoothness", "tissue"
+  std::string name;        // "completion", "force", "time", "economy", "smoothness", "tissue",
+                           // "damage"
   double weight = 0.0;     // normalised
   double subscore = 0.0;   // 0..1, as the criterion grades its metric
   double rawPoints = 0.0;  // weight * subscore * 100: what a completed task would earn

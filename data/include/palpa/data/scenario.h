@@ -31,13 +31,15 @@ struct ScenarioTask {
 //    "limits": {"safe_force_N": 2.0, "time_s": 8},
 //    "script": "../scripts/liver_retract.json",
 //    "rough_script": "../scripts/liver_retract_rough.json",
-//    "weights": {"completion": 40, "force": 25, "time": 10, "economy": 10,
-//                "smoothness": 5, "tissue": 10}}
+//    "weights": {"completion": 35, "force": 25, "time": 10, "economy": 10,
+//                "smoothness": 5, "tissue": 5, "damage": 10}}
 // `script` (relative to the file) is a careful run, which `palpa score` plays when it is given
 // no input of its own; `rough_script` a rough one (fast, overshooting, over the safe force),
-// `palpa score --rough`. Weights are normalised to sum to 1. `"model": "paper"` runs the
-// scenario on the paper's method instead of the tissue model (the default); it is part of the
-// session's snapshot, so replays and rescoring use the model the session ran.
+// `palpa score --rough`. Weights are normalised to sum to 1; weights without "damage" (written
+// before it was an item) give it a tenth of the total, so that every rubric grades damage.
+// `"model": "paper"` runs the scenario on the paper's method instead of the tissue model (the
+// default); it is part of the session's snapshot, so replays and rescoring use the model the
+// session ran.
 struct Scenario {
   std::string name;
   std::string description;

@@ -7,6 +7,7 @@
 #include "palpa/core/lattice_snapshot.h"
 #include "palpa/core/spsc_ring.h"
 #include "palpa/core/triple_buffer.h"
+#include "palpa/haptics/damage_log.h"
 #include "palpa/haptics/device.h"
 #include "palpa/haptics/force_safety.h"
 #include "palpa/haptics/period_stats.h"
@@ -70,6 +71,8 @@ class ServoLoop {
   // The render side's newest sample (for a HUD): take(), then front(). Every tick publishes the
   // sample it pushes into the ring, whether or not the ring had room for it.
   core::TripleBuffer<core::ServoSample>& latestSample() noexcept { return m_latestSample; }
+  // Any thread: every crush and tear so far (the bruises), none missed between frames.
+  const DamageLog& damage() const noexcept { return m_damage; }
   // Render side: the lattice and marked triangles of the newest grasp (takes a lock).
   std::shared_ptr<const GraspModel> latestModel() const { return m_tools.builder().latestModel(); }
 
@@ -92,6 +95,7 @@ class ServoLoop {
   core::SpscRing<ServoSample> m_samples;
   core::TripleBuffer<core::LatticeSnapshot> m_lattice;
   core::TripleBuffer<core::ServoSample> m_latestSample;
+  DamageLog m_damage;
   PeriodStats m_period;
   PeriodStats m_busy;
   DeviceState m_state;

@@ -9,6 +9,7 @@
 #include "palpa/core/lattice_snapshot.h"
 #include "palpa/core/surface_follower.h"
 #include "palpa/core/triangle_mesh.h"
+#include "palpa/ui/bruise.h"
 #include "palpa/ui/organ_view.h"
 
 namespace palpa::ui {
@@ -32,6 +33,9 @@ class LatticeScene {
   const core::SurfaceModel* surface() const noexcept {
     return m_follower.graspId() != 0 ? &m_follower.surface() : nullptr;
   }
+  // Where point p of the surface as shown lies on the organ at rest (restPointOf): where a
+  // damage recorded at p is bruised.
+  Eigen::Vector3d restPoint(const Eigen::Vector3d& p) const { return restPointOf(surface(), p); }
 
  private:
   OrganView& m_view;

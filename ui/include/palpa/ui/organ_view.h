@@ -4,12 +4,14 @@
 #include <array>
 #include <limits>
 #include <memory>
+#include <span>
 #include <string>
 #include <vector>
 
 #include "palpa/core/lattice.h"
 #include "palpa/core/pose.h"
 #include "palpa/core/triangle_mesh.h"
+#include "palpa/ui/bruise.h"
 #include "palpa/ui/stereo_mode.h"
 #include "palpa/ui/task_marker.h"
 #include "palpa/ui/tool_cues.h"
@@ -87,6 +89,11 @@ class OrganView {
                   const Eigen::Matrix3Xd& normals);
   // The same topology moved: positions and unit normals, 3 x #vertices.
   void moveSurface(const Eigen::Matrix3Xd& positions, const Eigen::Matrix3Xd& normals);
+  // The session's bruises so far, on the organ at rest: kept across surfaces (a grasp's
+  // subdivision, the organ at rest again) and coloured into each. A bruise spreads its radius,
+  // or twice the distance to the nearest vertex where the mesh is coarser, so that it always
+  // shows. The same list again costs nothing.
+  void setBruises(std::span<const Bruise> bruises);
   // The lattice to overlay (null: none), then its node positions (the first `count` columns).
   void setLattice(const LatticeOverlay* overlay);
   void moveLattice(const Eigen::Matrix3Xd& nodes, int count);
@@ -123,6 +130,8 @@ class OrganView {
   vtkRenderer* renderer() noexcept;
 
  private:
+  void colourSurface();  // the flesh and the bruises into the surface's vertex colours
+
   struct Impl;
   std::unique_ptr<Impl> m_impl;
   ViewOptions m_options;
