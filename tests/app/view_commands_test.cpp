@@ -183,13 +183,15 @@ TEST_F(ViewCommands, SnapshotsAtRestAndMidPullDifferMostWhereThePullIs) {
 
 // A crush recorded mid-pull (written into the samples of a second, identical session, as the
 // jaws would record one) is bruised in the review from its tick on: the same image before it,
-// a purple patch on the sphere's top after it, there still once the grasp has let go.
+// a purple patch where it was recorded after it, there still once the grasp has let go. It is
+// put on the sphere's side that faces the camera, (19.8, -36, 16.2) mm, 45 mm from the centre,
+// where the tool does not hide it as it would at the grasp.
 TEST_F(ViewCommands, AReviewShowsARecordedCrushAsABruiseFromItsTimeOn) {
   const std::string db = recordSphere();
   ASSERT_EQ(run("score --scenario sphere_retract --trainee viewer --quiet --db " + db).exitCode, 0);
   const std::string sql =
-      "UPDATE samples SET tool_events = tool_events | 1024, damage = 2.0 "
-      "WHERE session_id = 2 AND tick = 1500";
+      "UPDATE samples SET tool_events = tool_events | 1024, damage = 2.0, contact_x_mm = 19.8, "
+      "contact_y_mm = -36.0, contact_z_mm = 16.2 WHERE session_id = 2 AND tick = 1500";
   ASSERT_EQ(std::system(("sqlite3 " + db + " \"" + sql + "\"").c_str()), 0);
   auto snapshot = [&](int session, const char* at) {
     const std::string png = path("s" + std::to_string(session) + "_" + at + ".png");
@@ -228,7 +230,11 @@ TEST_F(ViewCommands, AReviewShowsARecordedCrushAsABruiseFromItsTimeOn) {
     // One small patch: a 5 mm bruise on a 90 mm sphere filling about half the view.
     EXPECT_LT(p.x1 - p.x0, 400 / 6);
     EXPECT_LT(p.y1 - p.y0, 320 / 6);
-    EXPECT_GT(p.y0, 320 / 3);  // on the sphere's top half, not its base
+    // About the middle of the view, where that side of the sphere is.
+    EXPECT_GT(p.x0, 400 / 3);
+    EXPECT_LT(p.x1, 2 * 400 / 3);
+    EXPECT_GT(p.y0, 320 / 4);
+    EXPECT_LT(p.y1, 3 * 320 / 4);
   }
 }
 

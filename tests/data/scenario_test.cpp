@@ -78,11 +78,10 @@ TEST(ScenarioTest, ParsesEveryFieldInItsUnits) {
   EXPECT_EQ(s.safeForce_mN, 1500.0);  // N in the file, mN inside
   EXPECT_EQ(s.timeLimit_s, 6.0);
   EXPECT_EQ(s.scriptPath, "/data/scripts/pull.json");  // relative to the scenario's folder
-  EXPECT_EQ(s.weights.size(), 3u);  // and damage, a tenth of the total
+  EXPECT_EQ(s.weights.size(), 3u);                     // and damage, a tenth of the total
   EXPECT_EQ(s.weights.at("force"), 50.0);
   EXPECT_NEAR(s.weights.at("damage") * 10.0,
-              s.weights.at("force") + s.weights.at("completion") + s.weights.at("damage"),
-              1e-9);
+              s.weights.at("force") + s.weights.at("completion") + s.weights.at("damage"), 1e-9);
   EXPECT_EQ(s.sourcePath, "/data/scenarios/custom.json");
 }
 

@@ -285,7 +285,12 @@ TEST(LatticeScene, ABruiseColoursTheSurfaceWhereTheJawsHeldAndMovesWithIt) {
   OrganView view(smallView());
   view.showLattice(false);
   LatticeScene scene(view, s.mesh);
-  view.fitCamera();
+  // From above, where the grasp is: its top faces the camera.
+  vtkCamera* camera = view.renderer()->GetActiveCamera();
+  camera->SetFocalPoint(0.0, 0.0, 0.0);
+  camera->SetPosition(0.0, -60.0, 300.0);
+  camera->SetViewUp(0.0, 1.0, 0.0);
+  camera->SetClippingRange(100.0, 500.0);
   scene.show(s.snapshot, s.grasp.lattice(), s.start.build.marked);
   const Image pulled = grab(view);
   // Where the jaws hold: the surface vertex nearest the pulled tip.

@@ -12,7 +12,7 @@ Eigen::Vector3d bruiseColour(bool tear) {
 double bruiseWeight(const Bruise& bruise, double distance_mm, double radius_mm) {
   if (!(distance_mm < radius_mm)) return 0.0;
   const double strength =
-      bruise.tear ? 0.9 : std::clamp(0.45 + 0.35 * (bruise.severity - 1.0), 0.45, 0.8);
+      bruise.tear ? 0.95 : std::clamp(0.6 + 0.3 * (bruise.severity - 1.0), 0.6, 0.9);
   const double u = distance_mm / radius_mm;
   return strength * (1.0 - u * u) * (1.0 - u * u);
 }

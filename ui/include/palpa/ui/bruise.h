@@ -21,8 +21,8 @@ struct Bruise {
 // The colour a bruise tends to (RGB in [0, 1]): a crush's purple, a tear's darker red.
 Eigen::Vector3d bruiseColour(bool tear);
 // How much of bruiseColour a point `distance_mm` from the bruise takes, 0..1: the bruise's
-// strength (a crush 0.45 at its threshold, rising by 0.35 a unit of severity to 0.8; a tear
-// 0.9) times a smooth bump (1 - (d / radius)^2)^2, 0 from `radius_mm` on.
+// strength (a crush 0.6 at its threshold, rising by 0.3 a unit of severity to 0.9; a tear
+// 0.95) times a smooth bump (1 - (d / radius)^2)^2, 0 from `radius_mm` on.
 double bruiseWeight(const Bruise& bruise, double distance_mm, double radius_mm);
 // `flesh` at rest point `rest_mm` under the bruises, in order, bruise k spreading radii_mm[k]
 // (its own radius, or more where the mesh is coarser: OrganView::setBruises).
