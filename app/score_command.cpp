@@ -336,7 +336,8 @@ Action addScoreCommand(CLI::App& app) {
   cmd->add_option("--json", o->jsonPath, "write the score and metrics as JSON");
   cmd->add_flag("--quiet", o->quiet, "print nothing but errors");
   cmd->add_option("--images", o->images,
-                  "write key frames (rest, pulled, twisted, peak force, end) as PNGs into DIR")
+                  "write key frames (rest, pulled, twisted, peak force, slip, bruise, end) as PNGs "
+                  "into DIR")
       ->excludes(all);
   addViewOptions(cmd, o->view);
   return [o] {
