@@ -7,6 +7,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <fstream>
@@ -109,10 +110,17 @@ TEST_F(ScoreCommand, SamplesDumpEveryColumnWithTheSolversIterations) {
   std::getline(csv, header);
   EXPECT_EQ(header.rfind("tick,t_s,x_mm,y_mm,z_mm,qw,", 0), 0u) << header;
   EXPECT_NE(header.find(",grasp_id,cg_iterations"), std::string::npos) << header;
+  // The cg_iterations field of each row: the columns after it (grip_mN ... damage, version 4)
+  // are counted off the end, as many commas as the header has after it.
+  const std::string after = header.substr(header.find(",cg_iterations") + 1);
+  const long long later = std::count(after.begin(), after.end(), ',');
   long long rows = 0, iterations = 0;
   while (std::getline(csv, line)) {
     ++rows;
-    iterations += std::stoll(line.substr(line.rfind(',') + 1));
+    std::size_t end = line.size();
+    for (long long k = 0; k < later; ++k) end = line.rfind(',', end - 1);
+    const std::size_t begin = line.rfind(',', end - 1) + 1;
+    iterations += std::stoll(line.substr(begin, end - begin));
   }
   EXPECT_EQ(rows, ticks);
   EXPECT_EQ(iterations, count(db, "SELECT sum(cg_iterations) FROM samples"));
