@@ -43,7 +43,7 @@ set(PALPA_TEST_LIBS palpa_haptics)
 palpa_test(palpa_haptics_tests haptics/trajectory_test.cpp haptics/force_safety_test.cpp
   haptics/keyframe_script_test.cpp haptics/scripted_device_test.cpp
   haptics/tool_machine_test.cpp haptics/servo_loop_test.cpp haptics/mouse_device_test.cpp
-  haptics/replay_capture_test.cpp)
+  haptics/replay_capture_test.cpp haptics/probe_slide_test.cpp)
 
 set(PALPA_TEST_LIBS palpa_data palpa_haptics)
 palpa_test(palpa_data_tests data/session_store_test.cpp data/recorder_test.cpp

@@ -82,6 +82,7 @@ GraspStart Grasp::begin(const Pose& tip) {
   }
   m_lattice = std::move(lattice);
   m_graspPose.position = closest.point;
+  m_gripPoint = closest.point;
   m_graspPose.orientation = tip.orientation.normalized();
   m_fingerOrientation = m_graspPose.orientation;
   m_tipStart = tip.position;
@@ -122,6 +123,13 @@ GraspStart Grasp::begin(const Pose& tip) {
         mesh, [&](const Eigen::Vector3d& p) { return (p - p0).norm() <= a; }, bounds,
         std::min(0.25 * a, params.cellSize_mm / 3.0));
     m_gripBond = SurfaceBond(m_lattice, patch, perArea, p0);
+    // A footprint moved (slideGrip) lies in at most one cell per point.
+    m_gripBond.reserveCells(static_cast<int>(patch.points.size()));
+    m_footprintOffsets.resize(patch.points.size());
+    for (size_t p = 0; p < patch.points.size(); ++p) m_footprintOffsets[p] = patch.points[p] - p0;
+    m_footprintMoved.resize(patch.points.size());
+    m_footprintAreas = patch.areas;
+    m_gripStiffness = gamma * E;
     m_coupling = FingerCoupling();
   } else {
     m_gripBond = SurfaceBond();
@@ -238,6 +246,23 @@ Wrench Grasp::wrenchAt(const Pose& finger) const noexcept {
   if (m_settings.grip == GripMode::Jaw) return m_solver->gripWrench();
   return m_coupling.wrench(finger, m_solver->couplingAnchors(), m_solver->positions(),
                            m_solver->springForceOn(m_lattice.operationNode));
+}
+
+bool Grasp::slideGrip(const Eigen::Vector3d& point, const Eigen::Matrix3d& turn) noexcept {
+  if (m_state != GraspState::Holding || m_settings.grip != GripMode::Jaw ||
+      m_footprintOffsets.empty()) {
+    return false;
+  }
+  for (size_t p = 0; p < m_footprintOffsets.size(); ++p) {
+    m_footprintMoved[p] = point + turn * m_footprintOffsets[p];
+  }
+  if (!m_gripBond.reembed(m_lattice, m_footprintMoved, m_footprintAreas, m_gripStiffness, point)) {
+    return false;
+  }
+  m_gripPoint = point;
+  // The bond's stiffness moved with it: the preconditioner's diagonal (holding: at scale 1).
+  m_solver->setGripScale(1.0);
+  return true;
 }
 
 void Grasp::release() noexcept {

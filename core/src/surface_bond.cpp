@@ -127,24 +127,62 @@ SurfaceBond::SurfaceBond(const Lattice& lattice, const SurfacePatch& patch,
       for (int c = 0; c < 8; ++c) b.rest.col(c) = lattice.restPositions.col(b.nodes[c]);
       m_cells.push_back(b);
     }
-    BondCell& b = m_cells[it->second];
-    // Trilinear weights of the 8 corners, corner c at offset bits (x, y, z).
-    Eigen::Matrix<double, 8, 1> w;
-    for (int c = 0; c < 8; ++c) {
-      w[c] = ((c & 1) ? rst.x() : 1.0 - rst.x()) * ((c & 2) ? rst.y() : 1.0 - rst.y()) *
-             ((c & 4) ? rst.z() : 1.0 - rst.z());
-    }
-    const double h = stiffnessPerArea(cell) * patch.areas[p];
-    const Eigen::Vector3d e = patch.points[p] - referencePoint;
-    b.g += h * w * w.transpose();
-    b.m += h * w;
-    b.d += h * e * w.transpose();
-    m_totalM += h;
-    m_totalD += h * e;
-    m_second += h * e * e.transpose();
-    m_area += patch.areas[p];
-    ++m_points;
+    addPoint(m_cells[it->second], patch.points[p], rst, stiffnessPerArea(cell) * patch.areas[p],
+             patch.areas[p]);
   }
+}
+
+void SurfaceBond::addPoint(BondCell& b, const Eigen::Vector3d& point, const Eigen::Vector3d& rst,
+                           double h, double area) noexcept {
+  // Trilinear weights of the 8 corners, corner c at offset bits (x, y, z).
+  Eigen::Matrix<double, 8, 1> w;
+  for (int c = 0; c < 8; ++c) {
+    w[c] = ((c & 1) ? rst.x() : 1.0 - rst.x()) * ((c & 2) ? rst.y() : 1.0 - rst.y()) *
+           ((c & 4) ? rst.z() : 1.0 - rst.z());
+  }
+  const Eigen::Vector3d e = point - m_reference;
+  b.g += h * w * w.transpose();
+  b.m += h * w;
+  b.d += h * e * w.transpose();
+  m_totalM += h;
+  m_totalD += h * e;
+  m_second += h * e * e.transpose();
+  m_area += area;
+  ++m_points;
+}
+
+bool SurfaceBond::reembed(const Lattice& lattice, std::span<const Eigen::Vector3d> points,
+                          std::span<const double> areas, double stiffnessTimesCell,
+                          const Eigen::Vector3d& reference) noexcept {
+  Eigen::Vector3d rst;
+  bool any = false;
+  for (size_t p = 0; p < points.size() && !any; ++p) any = lattice.locate(points[p], rst) >= 0;
+  if (!any) return false;
+  m_cells.clear();  // keeps the capacity
+  m_reference = reference;
+  m_totalM = 0.0;
+  m_totalD.setZero();
+  m_second.setZero();
+  m_area = 0.0;
+  m_points = 0;
+  // A footprint lies in a few cells (a 5 mm jaw in 2.5 mm cells: ~10): a linear search.
+  for (size_t p = 0; p < points.size(); ++p) {
+    const int cell = lattice.locate(points[p], rst);
+    if (cell < 0) continue;
+    const std::array<int, 8>& nodes = lattice.cellNodes[cell];
+    BondCell* b = nullptr;
+    for (BondCell& c : m_cells) {
+      if (c.nodes == nodes) b = &c;
+    }
+    if (b == nullptr) {
+      if (m_cells.size() == m_cells.capacity()) continue;
+      b = &m_cells.emplace_back();
+      b->nodes = nodes;
+      for (int c = 0; c < 8; ++c) b->rest.col(c) = lattice.restPositions.col(nodes[c]);
+    }
+    addPoint(*b, points[p], rst, stiffnessTimesCell / lattice.cellSize(cell) * areas[p], areas[p]);
+  }
+  return true;
 }
 
 namespace {

@@ -12,6 +12,11 @@ bool stepped(core::StepStatus s) {
   return s == core::StepStatus::Ok || s == core::StepStatus::NotConverged;
 }
 
+// A sliding probe catches up with a quarter of what the last tick was past mu N, per tick:
+// at a half it rang and grew on the sphere's sweep (probe_slide_test), at an eighth it fell
+// further behind.
+constexpr double kSlideGain = 4.0;
+
 }  // namespace
 
 ToolMachine::ToolMachine(const core::MeshBvh& bvh, const ToolSettings& settings)
@@ -25,7 +30,14 @@ ToolMachine::ToolMachine(const core::MeshBvh& bvh, const ToolSettings& settings)
       m_probeStiffness(settings.probeStiffness_mNpmm > 0.0
                            ? settings.probeStiffness_mNpmm
                            : 4.0 * settings.grasp.youngsModulus_kPa *
-                                 settings.grasp.lattice.cellSize_mm) {}
+                                 settings.grasp.lattice.cellSize_mm) {
+  // A disc of radius a bonded to a half-space, pushed sideways: 8 G a / (2 - nu) (Mindlin
+  // 1949; Johnson, Contact Mechanics, 7.2). The slide's gain: an organ of finite size is
+  // softer, so the slide falls short and the next ticks slide on.
+  const double nu = settings.grasp.poissonRatio;
+  const double G = settings.grasp.youngsModulus_kPa / (2.0 * (1.0 + nu));
+  m_tangentialStiffness = 8.0 * G * settings.grasp.jawRadius_mm / (2.0 - nu);
+}
 
 ToolMachine::~ToolMachine() {
   drop();
@@ -105,16 +117,12 @@ bool ToolMachine::touches(const Eigen::Vector3d& tip, ToolOutput& out) noexcept 
   m_outside = !inside;
   m_outsideKnown = true;
   if (!entered || closest.triangle < 0) return false;
-  // The normal at the closest point, blended from the angle-weighted vertex normals: defined
-  // on edges and at vertices too, where a face normal would depend on which face was found.
-  const core::TriangleMesh& mesh = m_bvh.mesh();
-  const int t = closest.triangle;
-  const Eigen::Vector3d uvw =
-      core::barycentric(closest.point, mesh.corner(t, 0), mesh.corner(t, 1), mesh.corner(t, 2));
-  Eigen::Vector3d n = Eigen::Vector3d::Zero();
-  for (int c = 0; c < 3; ++c) n += uvw[c] * m_vertexNormals.col(mesh.triangles()(c, t));
+  const Eigen::Vector3d n = normalAt(closest);
   if (!(n.norm() > 0.0)) return false;
-  m_normal = (w < 0.0 ? -1.0 : 1.0) * n.normalized();
+  m_normalSign = w < 0.0 ? -1.0 : 1.0;
+  m_normal = m_normalSign * n;
+  m_entryNormal = m_normal;
+  m_lastKnown = false;
   m_contact = closest.point;
   drop();  // a relaxing lattice gives way
   m_state = ToolState::Probing;
@@ -123,6 +131,20 @@ bool ToolMachine::touches(const Eigen::Vector3d& tip, ToolOutput& out) noexcept 
   contact.position = closest.point;
   requestBuild(contact, Purpose::Probe, out);
   return true;
+}
+
+Eigen::Vector3d ToolMachine::normalAt(const core::ClosestPoint& closest) const noexcept {
+  // Blended from the angle-weighted vertex normals: defined on edges and at vertices too,
+  // where a face normal would depend on which face was found.
+  if (closest.triangle < 0) return Eigen::Vector3d::Zero();
+  const core::TriangleMesh& mesh = m_bvh.mesh();
+  const int t = closest.triangle;
+  const Eigen::Vector3d uvw =
+      core::barycentric(closest.point, mesh.corner(t, 0), mesh.corner(t, 1), mesh.corner(t, 2));
+  Eigen::Vector3d n = Eigen::Vector3d::Zero();
+  for (int c = 0; c < 3; ++c) n += uvw[c] * m_vertexNormals.col(mesh.triangles()(c, t));
+  const double length = n.norm();
+  return length > 0.0 ? Eigen::Vector3d(n / length) : Eigen::Vector3d::Zero();
 }
 
 bool ToolMachine::handoverDue() noexcept {
@@ -256,11 +278,15 @@ void ToolMachine::stepProbe(const DeviceState& state, ToolOutput& out) noexcept 
   m_proxy = x + excess * m_normal;
   core::Wrench w;
   if (m_grasp != nullptr) {
+    slideProbe();
     core::Pose finger;
     finger.position = m_proxy;
     w = m_grasp->step(finger);
     out.fresh = stepped(m_grasp->lastStepStatus());
     out.stepped = true;
+    m_lastProxy = m_proxy;
+    m_lastForce = w.force;
+    m_lastKnown = out.fresh;
     // One-sided: where the lattice lags behind a retracting tip, it does not pull it in.
     const double normal = w.force.dot(m_normal);
     if (normal < 0.0) w.force -= normal * m_normal;
@@ -274,6 +300,40 @@ void ToolMachine::stepProbe(const DeviceState& state, ToolOutput& out) noexcept 
         m_normal;
   }
   out.wrench = w;
+}
+
+void ToolMachine::slideProbe() noexcept {
+  if (!m_lastKnown) return;  // nothing measured yet
+  // The force if the contact sticks: the last tick's, plus the tissue's answer to the
+  // proxy's sideways move since [mN]; the normal force as it was.
+  const Eigen::Vector3d& n = m_normal;
+  const Eigen::Vector3d move = m_proxy - m_lastProxy;
+  const Eigen::Vector3d sideways = move - move.dot(n) * n;
+  const double normal_mN = m_lastForce.dot(n);
+  const Eigen::Vector3d last = m_lastForce - normal_mN * n;
+  const Eigen::Vector3d tangential = last - m_tangentialStiffness * sideways;
+  const double limit_mN = m_settings.probeFriction * std::max(0.0, normal_mN);
+  const double t_mN = tangential.norm();
+  if (!(t_mN > limit_mN)) return;  // inside the cone: it sticks
+  // Beyond it the material under the probe moves on, in the direction the tissue is pulled:
+  // with the proxy, as far as its move would take the force past mu N, and by a share of
+  // what the last tick was past it. A footprint bonded s further on pulls the tissue back by
+  // s, but the bond (50 times stiffer than the tissue) is felt at once and the organ's own
+  // compliance only over many ticks, so the catching up is spread over several ticks
+  // (kSlideGain); all at once it rings and grows.
+  const Eigen::Vector3d ahead = -tangential / t_mN;
+  const double follow =
+      std::min(std::max(0.0, sideways.dot(ahead)), (t_mN - limit_mN) / m_tangentialStiffness);
+  const double over = std::max(0.0, last.norm() - limit_mN) / (kSlideGain * m_tangentialStiffness);
+  const Eigen::Vector3d s = (follow + over) * ahead;
+  const core::ClosestPoint closest = m_bvh.closestPoint(m_contact + s);
+  const Eigen::Vector3d normal = m_normalSign * normalAt(closest);
+  if (!(normal.norm() > 0.0)) return;
+  const Eigen::Matrix3d turn =
+      Eigen::Quaterniond::FromTwoVectors(m_entryNormal, normal).toRotationMatrix();
+  if (!m_grasp->slideGrip(closest.point, turn)) return;
+  m_contact = closest.point;
+  m_normal = normal;
 }
 
 }  // namespace palpa::haptics

@@ -4,6 +4,7 @@
 #include <benchmark/benchmark.h>
 
 #include <chrono>
+#include <cmath>
 #include <thread>
 
 #include "palpa/core/procedural_shapes.h"
@@ -88,6 +89,42 @@ void BM_TickProbing(benchmark::State& state) {
   state.counters["probing"] = loop.tools().state() == ToolState::Probing;
 }
 BENCHMARK(BM_TickProbing);
+
+// The tissue model's probe (the catalog's sphere: jaw bond, graded lattice glued below
+// z = -40), pressed 4 mm in and held, or sweeping 60 mm of arc across the top and back at
+// 30 mm/s, sliding in the friction cone (closest point, normal and the footprint embedded
+// afresh on the ticks it slides).
+void BM_TickProbingTissue(benchmark::State& state) {
+  const bool sweep = state.range(0) != 0;
+  Scene scene;
+  FixedDevice device;
+  ToolSettings settings = inlineTools(ToolMode::Probe);
+  core::applyModel(core::GraspModel::Tissue, core::kTissuePoissonRatio, settings.grasp);
+  settings.grasp.support = {true, -40.0};
+  auto onArc = [](double s, double r) {
+    return Eigen::Vector3d(r * std::sin(s / 45.0), 0.0, r * std::cos(s / 45.0));
+  };
+  ServoLoop loop(device, scene.bvh, settings);
+  for (int k = 0; k <= 200; ++k) {
+    device.state.pose.position = onArc(-30.0, 46.0 - 5.0 * k / 200.0);
+    loop.tick();
+  }
+  for (int k = 0; k < 200; ++k) loop.tick();
+  std::size_t n = 0;
+  ServoSample sink[256];
+  double s = -30.0, ds = 0.03;  // [mm] of arc, per tick
+  for (auto _ : state) {
+    if (sweep) {
+      if (s + ds > 30.0 || s + ds < -30.0) ds = -ds;
+      s += ds;
+      device.state.pose.position = onArc(s, 41.0);
+    }
+    loop.tick();
+    if (++n % 256 == 0) loop.samples().pop(sink, 256);
+  }
+  state.counters["probing"] = loop.tools().state() == ToolState::Probing;
+}
+BENCHMARK(BM_TickProbingTissue)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
 
 // From the button closing to the lattice being handed over by the builder thread, ticking
 // every 50 us: the wall time a grasp waits, not the servo thread's work.

@@ -132,6 +132,15 @@ class Grasp {
   // reference that a held finger's force converges to.
   Wrench settle(const Pose& tip) noexcept;
   void release() noexcept;
+  // A sliding probe (Jaw grip, holding): the footprint moves on the organ at rest, so that
+  // the contact's material point changes. The footprint as begin() cut it about the grasp
+  // point p0, turned by `turn` (the rest normal at p0 onto the one at `point`) and carried to
+  // `point`, is embedded afresh; the finger goes on where the tip puts it. Allocation-free;
+  // false (and the footprint as it was) when not holding a jaw's bond, or when none of the
+  // moved footprint lies in the lattice.
+  bool slideGrip(const Eigen::Vector3d& point, const Eigen::Matrix3d& turn) noexcept;
+  // The footprint's centre on the organ at rest: the grasp point, or where slideGrip moved it.
+  const Eigen::Vector3d& gripPoint() const noexcept { return m_gripPoint; }
 
   GraspState state() const noexcept { return m_state; }
   StepStatus lastStepStatus() const noexcept { return m_lastReport.status; }
@@ -170,7 +179,13 @@ class Grasp {
   FingerCoupling m_coupling;
   SurfaceBond m_gripBond, m_supportBond;
   std::vector<int> m_strainSprings;  // lattice springs that gripStrain() averages
-  Pose m_graspPose;                  // (p0, q0)
+  // Jaw grip: the footprint's points about the grasp point [mm] and areas [mm^2] as begin()
+  // cut them, room for them moved (slideGrip), its bond's gamma E [kPa], and its centre.
+  std::vector<Eigen::Vector3d> m_footprintOffsets, m_footprintMoved;
+  std::vector<double> m_footprintAreas;
+  double m_gripStiffness = 0.0;
+  Eigen::Vector3d m_gripPoint = Eigen::Vector3d::Zero();
+  Pose m_graspPose;                                                         // (p0, q0)
   Eigen::Quaterniond m_fingerOrientation = Eigen::Quaterniond::Identity();  // at the last step
   Eigen::Vector3d m_tipStart = Eigen::Vector3d::Zero();
   int m_relaxedTicks = 0;   // at rest, in a row

@@ -64,6 +64,17 @@ class SurfaceBond {
               const std::function<double(int cell)>& stiffnessPerArea,
               const Eigen::Vector3d& referencePoint);
 
+  // Room for `cells` bond cells, so that reembed() allocates nothing while it needs no more.
+  void reserveCells(int cells) { m_cells.reserve(static_cast<size_t>(cells)); }
+  // Embeds `points` (areas [mm^2]) afresh in place of the bond's own, about `reference`, with
+  // h_p = stiffnessTimesCell / L_cell x A_p (gamma E for a bond of gamma E / L_cell per
+  // area): a footprint that moved on the organ. Points outside the lattice, and those whose
+  // cell finds no room left in the reserved capacity, are left out. When none is left the bond
+  // is kept as it was and false is returned. Allocation-free within the reserved capacity.
+  bool reembed(const Lattice& lattice, std::span<const Eigen::Vector3d> points,
+               std::span<const double> areas, double stiffnessTimesCell,
+               const Eigen::Vector3d& reference) noexcept;
+
   bool empty() const noexcept { return m_cells.empty(); }
   int pointCount() const noexcept { return m_points; }
   int cellCount() const noexcept { return static_cast<int>(m_cells.size()); }
@@ -84,6 +95,10 @@ class SurfaceBond {
                 const Eigen::Matrix3d& R) const noexcept;
 
  private:
+  // Adds point p (at `point`, in `cell` at rst, spring constant h) to bond cell b.
+  void addPoint(BondCell& b, const Eigen::Vector3d& point, const Eigen::Vector3d& rst, double h,
+                double area) noexcept;
+
   std::vector<BondCell> m_cells;
   Eigen::Vector3d m_reference = Eigen::Vector3d::Zero();
   double m_totalM = 0.0;                               // M [mN/mm]

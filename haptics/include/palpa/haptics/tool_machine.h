@@ -35,6 +35,11 @@ struct ToolSettings {
   // stiffness along the contact normal. <= 0: 4 E L, what the 4^3 lattice measures on the
   // paper's sphere (1.09 N at 5 mm with E = 5 kPa, L = 10 mm).
   double probeStiffness_mNpmm = 0.0;
+  // Probe: Coulomb friction of the probe on the tissue, mu [1]: the contact sticks while the
+  // tangential force is at most mu times the normal force, and slides beyond. 0.2 is an
+  // assumption: wet tissue on a steel probe, within the 0-0.3 that grasp FEM studies of spleen
+  // use (references.md, "Grip, slip and tear"). Infinity: a probe that sticks where it enters.
+  double probeFriction = 0.2;
   double wallStiffness_mNpmm = 240.0;       // 60% of a Touch's 0.4 N/mm; the loop caps it likewise
   double wallDamping_mNspmm = 1.0;          // [mN/(mm/s)], against pushing into the wall
   double twistHoldStiffness_mNpmm = 200.0;  // twist: the spring that holds the hand at the grip
@@ -57,11 +62,16 @@ struct ToolOutput {
 //   Relaxing --at rest--> Free (the lattice is dropped);  Relaxing --button or touch--> as Free
 //   Building --failed, no surface, or let go--> Free
 //
-// The probe's proxy is the tip held on the entry side: the push is measured from where the tip
-// crossed the surface, along the (angle-weighted) normal there, so the tip cannot pop out
-// through the far side; past probeMaxDepth_mm a stiff wall takes over from the tissue. The
-// contact is one-sided: the tissue never pulls the tool in. update() allocates nothing when
-// the builder works beside the loop (a replay's builds, inline, do).
+// The probe's proxy is the tip held on the entry side: the push is measured from the contact
+// point along the (angle-weighted) normal there, so the tip cannot pop out through the far
+// side; past probeMaxDepth_mm a stiff wall takes over from the tissue. The contact is
+// one-sided: the tissue never pulls the tool in. With the tissue model's jaw bond the contact
+// has Coulomb friction: the footprint bonded about the contact point sticks to the same
+// material while the tangential force is within mu N (probeFriction), and beyond it the
+// contact point slides on the organ at rest, the footprint embedded afresh there, by what
+// brings the tangential force back to mu N; the proxy, where the bond holds the tissue, stays
+// on the deformed surface. The paper's coupling grip sticks where it entered. update()
+// allocates nothing when the builder works beside the loop (a replay's builds, inline, do).
 class ToolMachine {
  public:
   ToolMachine(const core::MeshBvh& bvh, const ToolSettings& settings);
@@ -80,7 +90,8 @@ class ToolMachine {
   const Eigen::Vector3d& proxy() const noexcept { return m_proxy; }
   double probeMaxDepth_mm() const noexcept { return m_maxDepth_mm; }
   double probeStiffness_mNpmm() const noexcept { return m_probeStiffness; }
-  // Where the probe entered the surface [mm], and the outward normal there.
+  // The probe's contact point on the organ at rest [mm] (where it entered, or slid to), and
+  // the outward normal there.
   const Eigen::Vector3d& contactPoint() const noexcept { return m_contact; }
   const Eigen::Vector3d& contactNormal() const noexcept { return m_normal; }
   const ToolSettings& settings() const noexcept { return m_settings; }
@@ -103,6 +114,11 @@ class ToolMachine {
   bool touches(const Eigen::Vector3d& tip, ToolOutput& out) noexcept;
   void stepGrasp(const DeviceState& state, ToolOutput& out) noexcept;
   void stepProbe(const DeviceState& state, ToolOutput& out) noexcept;
+  // The outward normal at a closest point of the organ at rest, or zero where it has none.
+  Eigen::Vector3d normalAt(const core::ClosestPoint& closest) const noexcept;
+  // The friction cone, before the lattice steps: slides the probe's footprint where the
+  // tangential force would exceed mu N.
+  void slideProbe() noexcept;
 
   const core::MeshBvh& m_bvh;
   ToolSettings m_settings;
@@ -127,6 +143,13 @@ class ToolMachine {
   Eigen::Vector3d m_contact = Eigen::Vector3d::Zero();
   Eigen::Vector3d m_normal = Eigen::Vector3d::UnitZ();  // outward, at the probe's contact
   Eigen::Vector3d m_proxy = Eigen::Vector3d::Zero();
+  Eigen::Vector3d m_entryNormal = Eigen::Vector3d::UnitZ();  // where the probe's lattice was cut
+  double m_normalSign = 1.0;  // -1 on an inside-out mesh, whose normals point in
+  // The probe's last lattice step: its proxy and the force on the hand (both sides) [mm, mN].
+  Eigen::Vector3d m_lastProxy = Eigen::Vector3d::Zero();
+  Eigen::Vector3d m_lastForce = Eigen::Vector3d::Zero();
+  bool m_lastKnown = false;
+  double m_tangentialStiffness = 0.0;  // the contact's, against a sideways move [mN/mm]
   double m_maxDepth_mm = 0.0;
   double m_probeStiffness = 0.0;
   double m_lastBuild_ms = 0.0;
