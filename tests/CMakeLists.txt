@@ -21,6 +21,7 @@ palpa_test(palpa_core_tests
   core/geometry_kernels_test.cpp
   core/triangle_mesh_test.cpp
   core/mesh_bvh_test.cpp
+  core/grasp_slide_test.cpp
   core/self_intersection_test.cpp
   core/region_select_test.cpp
   core/lattice_test.cpp
