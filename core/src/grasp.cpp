@@ -82,6 +82,7 @@ GraspStart Grasp::begin(const Pose& tip) {
   }
   m_lattice = std::move(lattice);
   m_graspPose.position = closest.point;
+  m_gripPoint = closest.point;
   m_graspPose.orientation = tip.orientation.normalized();
   m_fingerOrientation = m_graspPose.orientation;
   m_tipStart = tip.position;
@@ -112,7 +113,16 @@ GraspStart Grasp::begin(const Pose& tip) {
     m_supportBond = SurfaceBond();
   }
   if (m_settings.grip == GripMode::Jaw) {
-    m_gripBond = jawBond(closest.point, params.cellSize_mm);
+    SurfacePatch patch;
+    m_gripBond = jawBond(closest.point, params.cellSize_mm, &patch);
+    const Eigen::Vector3d p0 = closest.point;
+    // A footprint moved (slideGrip) lies in at most one cell per point.
+    m_gripBond.reserveCells(static_cast<int>(patch.points.size()));
+    m_footprintOffsets.resize(patch.points.size());
+    for (size_t p = 0; p < patch.points.size(); ++p) m_footprintOffsets[p] = patch.points[p] - p0;
+    m_footprintMoved.resize(patch.points.size());
+    m_footprintAreas = patch.areas;
+    m_gripStiffness = m_settings.bondFactor * m_settings.youngsModulus_kPa;
     m_coupling = FingerCoupling();
   } else {
     m_gripBond = SurfaceBond();
@@ -143,7 +153,8 @@ double Grasp::bondStiffnessPerArea(int cell) const {
   return m_settings.bondFactor * m_settings.youngsModulus_kPa / m_lattice.cellSize(cell);
 }
 
-SurfaceBond Grasp::jawBond(const Eigen::Vector3d& p0, double cellSize_mm) const {
+SurfaceBond Grasp::jawBond(const Eigen::Vector3d& p0, double cellSize_mm,
+                           SurfacePatch* patchOut) const {
   auto perArea = [this](int cell) { return bondStiffnessPerArea(cell); };
   const double a = m_settings.jawRadius_mm - m_settings.bondEdgeCorrection * cellSize_mm;
   const Eigen::AlignedBox3d bounds(p0 - Eigen::Vector3d::Constant(a),
@@ -151,7 +162,9 @@ SurfaceBond Grasp::jawBond(const Eigen::Vector3d& p0, double cellSize_mm) const 
   const SurfacePatch patch = surfacePatch(
       m_bvh->mesh(), [&](const Eigen::Vector3d& p) { return (p - p0).norm() <= a; }, bounds,
       std::min(0.25 * a, cellSize_mm / 3.0));
-  return SurfaceBond(m_lattice, patch, perArea, p0);
+  SurfaceBond bond(m_lattice, patch, perArea, p0);
+  if (patchOut != nullptr) *patchOut = patch;
+  return bond;
 }
 
 std::unique_ptr<SecondGrip> Grasp::makeSecondGrip(const Pose& tip) const {
@@ -291,6 +304,23 @@ Wrench Grasp::wrenchAt(const Pose& finger) const noexcept {
   if (m_settings.grip == GripMode::Jaw) return m_solver->gripWrench();
   return m_coupling.wrench(finger, m_solver->couplingAnchors(), m_solver->positions(),
                            m_solver->springForceOn(m_lattice.operationNode));
+}
+
+bool Grasp::slideGrip(const Eigen::Vector3d& point, const Eigen::Matrix3d& turn) noexcept {
+  if (m_state != GraspState::Holding || m_settings.grip != GripMode::Jaw ||
+      m_footprintOffsets.empty()) {
+    return false;
+  }
+  for (size_t p = 0; p < m_footprintOffsets.size(); ++p) {
+    m_footprintMoved[p] = point + turn * m_footprintOffsets[p];
+  }
+  if (!m_gripBond.reembed(m_lattice, m_footprintMoved, m_footprintAreas, m_gripStiffness, point)) {
+    return false;
+  }
+  m_gripPoint = point;
+  // The bond's stiffness moved with it: the preconditioner's diagonal (holding: at scale 1).
+  m_solver->setGripScale(1.0);
+  return true;
 }
 
 void Grasp::release() noexcept {

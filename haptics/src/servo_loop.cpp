@@ -302,7 +302,10 @@ void ServoLoop::tick() noexcept {
   // HUD's newest sample is the left hand's.
   m_latestSample.back() = samples[0];
   m_latestSample.publish();
-  for (int h = 0; h < m_handCount; ++h) m_samples.push(samples[h]);
+  for (int h = 0; h < m_handCount; ++h) {
+    m_samples.push(samples[h]);
+    m_damage.record(samples[h]);
+  }
   m_ticks.store(tickIndex + 1, std::memory_order_relaxed);
 }
 
