@@ -28,6 +28,7 @@ palpa_test(palpa_core_tests
   core/lattice_solver_test.cpp
   core/node_tangents_test.cpp
   core/grasp_test.cpp
+  core/jaw_grip_test.cpp
   core/solver_stability_test.cpp
   core/hermite_test.cpp
   core/triple_buffer_test.cpp
@@ -43,7 +44,7 @@ set(PALPA_TEST_LIBS palpa_haptics)
 palpa_test(palpa_haptics_tests haptics/trajectory_test.cpp haptics/force_safety_test.cpp
   haptics/keyframe_script_test.cpp haptics/scripted_device_test.cpp
   haptics/tool_machine_test.cpp haptics/servo_loop_test.cpp haptics/mouse_device_test.cpp
-  haptics/replay_capture_test.cpp)
+  haptics/replay_capture_test.cpp haptics/jaw_tool_test.cpp)
 
 set(PALPA_TEST_LIBS palpa_data palpa_haptics)
 palpa_test(palpa_data_tests data/session_store_test.cpp data/recorder_test.cpp

@@ -140,6 +140,26 @@ GraspStart Grasp::begin(const Pose& tip) {
       m_strainSprings.push_back(static_cast<int>(s));
     }
   }
+  // The jaw plane: the footprint's area-weighted normal (its sign does not matter), the
+  // closest triangle's where the footprint holds no whole triangle.
+  {
+    const double a = m_settings.jawRadius_mm;
+    Eigen::Vector3d n = Eigen::Vector3d::Zero();
+    for (int t = 0; t < mesh.triangleCount(); ++t) {
+      const Eigen::Vector3d c0 = mesh.corner(t, 0), c1 = mesh.corner(t, 1), c2 = mesh.corner(t, 2);
+      if (((c0 + c1 + c2) / 3.0 - closest.point).norm() <= a) n += (c1 - c0).cross(c2 - c0);
+    }
+    if (!(n.norm() > 0.0)) {
+      const int t = closest.triangle;
+      n = (mesh.corner(t, 1) - mesh.corner(t, 0)).cross(mesh.corner(t, 2) - mesh.corner(t, 0));
+    }
+    m_jawNormal = n.norm() > 0.0 ? Eigen::Vector3d(n.normalized()) : Eigen::Vector3d::UnitZ();
+  }
+  m_slip.setZero();
+  m_jawCentre = closest.point;
+  m_jawTurn.setIdentity();
+  m_jawPull_mN = 0.0;
+  m_sliding = false;
   m_state = GraspState::Holding;
   m_lastReport = {};
   start.status = GraspStatus::Started;
@@ -211,7 +231,32 @@ Wrench Grasp::step(const Pose& tip) noexcept {
   const Pose finger = placeFinger(tip);
   m_lastReport = m_solver->step();
   if (m_lastReport.status == StepStatus::NonFinite) return {};
+  if (m_settings.grip == GripMode::Jaw) holdByFriction();
   return wrenchAt(finger);
+}
+
+double Grasp::jawPressure_kPa() const noexcept {
+  const double area = m_gripBond.area();
+  return area > 0.0 ? m_grip_mN / area : 0.0;
+}
+
+void Grasp::holdByFriction() noexcept {
+  // A friction element in series with the bond. At the stepped positions the bond's force on
+  // the jaws is linear in their centre c, F(c + s) = F(c) - M s, so one step that moves c by
+  // (|F_t| - 2 mu F_grip) / M along F_t leaves exactly 2 mu F_grip along the plane.
+  m_sliding = false;
+  const Eigen::Vector3d force = m_solver->gripWrench().force;
+  const Eigen::Vector3d normal = m_jawTurn * m_jawNormal;
+  const Eigen::Vector3d along = force - force.dot(normal) * normal;
+  m_jawPull_mN = along.norm();
+  const double hold = 2.0 * m_settings.jaws.friction() * m_grip_mN;
+  const double stiffness = m_gripBond.stiffness();
+  if (!(m_jawPull_mN > hold) || !(stiffness > 0.0)) return;
+  const Eigen::Vector3d slide = (m_jawPull_mN - hold) / (stiffness * m_jawPull_mN) * along;
+  m_slip += slide;
+  m_jawCentre += slide;
+  m_solver->setGripPose(m_jawCentre, m_jawTurn);
+  m_sliding = true;
 }
 
 Wrench Grasp::settle(const Pose& tip) noexcept {
@@ -226,9 +271,12 @@ Pose Grasp::placeFinger(const Pose& tip) noexcept {
   m_fingerOrientation = finger.orientation;
   if (m_settings.grip == GripMode::Jaw) {
     const Eigen::Quaterniond turn = finger.orientation * m_graspPose.orientation.conjugate();
-    m_solver->setGripPose(finger.position, turn.toRotationMatrix());
+    m_jawTurn = turn.toRotationMatrix();
+    m_jawCentre = finger.position + m_slip;
+    m_solver->setGripPose(m_jawCentre, m_jawTurn);
     return finger;
   }
+  m_jawCentre = finger.position;
   m_solver->constrainNode(m_lattice.operationNode, finger.position);
   m_coupling.anchors(finger, m_solver->couplingAnchors());
   return finger;

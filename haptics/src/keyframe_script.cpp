@@ -72,11 +72,21 @@ bool eased(Builder& b, const json& step) {
   return step["ease"].get<bool>();
 }
 
+// A step's kind; grip_N alone is a step of its own (it may also ride on any other).
 const char* stepKind(const json& step) {
-  for (const char* kind : {"grasp_at_mm", "move_mm", "twist_deg", "hold_s", "release"}) {
+  for (const char* kind : {"grasp_at_mm", "move_mm", "twist_deg", "hold_s", "release", "grip_N"}) {
     if (step.contains(kind)) return kind;
   }
   return nullptr;
+}
+
+// The jaws' pinch force [N] a step asks for: a number, 0 or more.
+double gripOf(const Builder& b, const json& step) {
+  const json& v = step.at("grip_N");
+  if (!v.is_number() || !std::isfinite(v.get<double>()) || v.get<double>() < 0.0) {
+    b.fail("'grip_N' must be a number of newtons, 0 or more");
+  }
+  return v.get<double>();
 }
 
 }  // namespace
@@ -115,8 +125,38 @@ Trajectory parseKeyframeScript(const std::string& text, const std::string& name)
     b.setStep(s);
     const json& step = steps[s];
     const char* kind = step.is_object() ? stepKind(step) : nullptr;
-    if (kind == nullptr) b.fail("expected one of grasp_at_mm, move_mm, twist_deg, hold_s, release");
+    if (kind == nullptr) {
+      b.fail("expected one of grasp_at_mm, move_mm, twist_deg, hold_s, release, grip_N");
+    }
     const std::string k = kind;
+    if (k == "grip_N") {
+      // Alone: the grip from now on, or with over_s a linear ramp to it, a key per ms so
+      // that a 1 kHz device meets every value.
+      const double to = gripOf(b, step);
+      if (!step.contains("over_s")) {
+        b.rows().back().grip_N = to;
+        b.now().grip_N = to;
+        continue;
+      }
+      const double over = b.number(step, "over_s", true);
+      const double from = b.now().grip_N;
+      if (!std::isfinite(from))
+        b.fail("a grip ramp ('over_s') needs an earlier grip_N to start from");
+      const int keys = std::max(1, static_cast<int>(std::lround(over / 1e-3)));
+      for (int key = 1; key <= keys; ++key) {
+        const double u = static_cast<double>(key) / keys;
+        b.advance(over / keys);
+        b.now().grip_N = from + u * (to - from);
+        b.keep();
+      }
+      continue;
+    }
+    if (step.contains("grip_N")) {
+      // On another step: the grip from the step's start.
+      const double grip = gripOf(b, step);
+      b.rows().back().grip_N = grip;
+      b.now().grip_N = grip;
+    }
     if (k == "grasp_at_mm") {
       const Eigen::Vector3d target = b.vector(step, "grasp_at_mm");
       const double approach =

@@ -10,7 +10,9 @@ Eigen::Vector3d tipOf(const ServoSample& s) {
 }  // namespace
 
 ReplayDevice::ReplayDevice(std::vector<ServoSample> samples, DeviceInfo info)
-    : m_samples(std::move(samples)), m_info(std::move(info)) {}
+    : m_samples(std::move(samples)), m_info(std::move(info)) {
+  for (const ServoSample& s : m_samples) m_recordedGrip = m_recordedGrip || s.grip_mN > 0.0;
+}
 
 std::vector<std::uint64_t> handoverTicks(std::span<const ServoSample> samples) {
   std::vector<std::uint64_t> ticks;
@@ -30,6 +32,12 @@ bool ReplayDevice::read(DeviceState& out) noexcept {
   out.pose.orientation =
       Eigen::Quaterniond(s.orientation[0], s.orientation[1], s.orientation[2], s.orientation[3]);
   out.buttons = s.buttons;
+  if (m_recordedGrip) {
+    // The jaws as recorded: fully the recorded pinch force, so that slip, crush and tear
+    // replay on their ticks.
+    out.gripper = 1.0;
+    out.grip_mN = s.grip_mN;
+  }
   const double dt = k > 0 ? s.time_s - m_samples[k - 1].time_s : 0.0;
   out.velocity_mmps = dt > 0.0 ? Eigen::Vector3d((tipOf(s) - tipOf(m_samples[k - 1])) / dt)
                                : Eigen::Vector3d::Zero();

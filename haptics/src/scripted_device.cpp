@@ -15,6 +15,7 @@ bool ScriptedDevice::read(DeviceState& out) noexcept {
   out.velocity_mmps = m_tick == 0 ? Eigen::Vector3d::Zero()
                                   : Eigen::Vector3d((s.pose.position - m_lastPosition) / m_dt);
   out.buttons = s.button ? 1u : 0u;
+  out.grip_mN = 1e3 * s.grip_N;  // NaN stays NaN: the tool's own grip
   m_lastPosition = s.pose.position;
   ++m_tick;
   return true;

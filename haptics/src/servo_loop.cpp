@@ -178,6 +178,8 @@ void ServoLoop::tick() noexcept {
   sample.graspId = graspId;
   if (grasp != nullptr) sample.maxStrain = grasp->gripStrain();
   copy3(m_tools.proxy(), sample.contact_mm);
+  sample.grip_mN = tool.grip_mN;
+  sample.damage = tool.damage;
   // Only a tick that stepped has iterations of its own (a bad pose skips the step).
   if (grasp != nullptr && tool.stepped) {
     sample.cgIterations = static_cast<std::uint32_t>(grasp->lastStep().iterations);

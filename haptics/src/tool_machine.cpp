@@ -45,6 +45,8 @@ ToolOutput ToolMachine::update(const DeviceState& state) noexcept {
   const bool button = state.grasp() && m_settings.mode != ToolMode::Probe;
   const bool pressed = button && !m_buttonWas;
   m_buttonWas = button;
+  closeJaws(state, button);
+  out.grip_mN = m_grip_mN;
 
   BuildResult result;
   if (handedOver(result)) {
@@ -58,12 +60,7 @@ ToolOutput ToolMachine::update(const DeviceState& state) noexcept {
     case ToolState::Building:
       break;
     case ToolState::Grasping:
-      if (!button) {
-        m_grasp->release();
-        out.events |= kGraspEnded;
-        m_state = ToolState::Relaxing;
-        m_outsideKnown = false;
-      }
+      if (!button) letGo(out);
       break;
     case ToolState::Probing:
       // Grasp from a probe: it probes on until the grasp's lattice is handed over.
@@ -82,7 +79,8 @@ ToolOutput ToolMachine::update(const DeviceState& state) noexcept {
   }
   if (m_state == ToolState::Grasping) stepGrasp(state, out);
   if (m_state == ToolState::Probing) stepProbe(state, out);
-  if (m_state == ToolState::Relaxing) {
+  // A grasp that tore or slipped out this tick has stepped already; it relaxes from the next.
+  if (m_state == ToolState::Relaxing && !out.stepped) {
     m_grasp->step(tip);
     out.stepped = true;
     if (m_grasp->state() == core::GraspState::Idle) {
@@ -91,8 +89,54 @@ ToolOutput ToolMachine::update(const DeviceState& state) noexcept {
       m_state = ToolState::Free;
     }
   }
-  if (m_state != ToolState::Probing) m_proxy = tip.position;
+  if (m_state == ToolState::Grasping) {
+    m_proxy = m_grasp->jawCentre();
+  } else if (m_state != ToolState::Probing) {
+    m_proxy = tip.position;
+  }
   return out;
+}
+
+void ToolMachine::closeJaws(const DeviceState& state, bool button) noexcept {
+  if (std::isfinite(state.gripper)) {
+    m_closure = std::clamp(state.gripper, 0.0, 1.0);
+  } else {
+    const double ramp = m_settings.gripRamp_s;
+    const double by = ramp > 0.0 ? m_settings.grasp.solver.timeStep_s / ramp : 1.0;
+    m_closure = button ? std::min(1.0, m_closure + by) : std::max(0.0, m_closure - by);
+  }
+  const double set =
+      std::isfinite(state.grip_mN) ? std::max(0.0, state.grip_mN) : m_settings.gripForce_mN;
+  m_grip_mN = m_closure * set;
+}
+
+void ToolMachine::letGo(ToolOutput& out) noexcept {
+  m_grasp->release();
+  out.events |= kGraspEnded;
+  m_state = ToolState::Relaxing;
+  m_outsideKnown = false;
+}
+
+void ToolMachine::checkDamage(ToolOutput& out) noexcept {
+  const core::JawSettings& jaws = m_settings.grasp.jaws;
+  const double pressure = m_grasp->jawPressure_kPa();
+  if (!m_crushed && jaws.crush_kPa > 0.0 && pressure > jaws.crush_kPa) {
+    m_crushed = true;
+    out.events |= kCrushed;
+    out.damage = pressure / jaws.crush_kPa;
+  }
+  const double strain = m_grasp->gripStrain();
+  if (jaws.tearStrain > 0.0 && strain > jaws.tearStrain) {
+    out.events |= kTorn;
+    out.damage = std::max(out.damage, strain / jaws.tearStrain);
+  } else if (m_grasp->tissueLeft()) {
+    out.events |= kSlipped;
+  } else {
+    return;
+  }
+  // Torn or slipped out: the jaws hold nothing, and the lattice relaxes.
+  letGo(out);
+  out.wrench = core::Wrench{};
 }
 
 bool ToolMachine::touches(const Eigen::Vector3d& tip, ToolOutput& out) noexcept {
@@ -206,6 +250,7 @@ void ToolMachine::adopt(const BuildResult& result, ToolOutput& out) noexcept {
   m_grasp = result.grasp;
   m_graspId = result.id;
   m_gripTip = m_pendingTip;
+  m_crushed = false;
   out.events |= kGraspStarted;
   m_state = ToolState::Grasping;
 }
@@ -217,10 +262,12 @@ void ToolMachine::drop() noexcept {
 }
 
 void ToolMachine::stepGrasp(const DeviceState& state, ToolOutput& out) noexcept {
+  m_grasp->setGrip(m_grip_mN);
   if (m_settings.mode != ToolMode::Twist) {
     out.wrench = m_grasp->step(state.pose);
     out.fresh = stepped(m_grasp->lastStepStatus());
     out.stepped = true;
+    checkDamage(out);
     return;
   }
   // Twist: the grip point stays where it was taken and the orientation alone turns the
@@ -232,6 +279,7 @@ void ToolMachine::stepGrasp(const DeviceState& state, ToolOutput& out) noexcept 
   out.wrench.force =
       m_settings.twistHoldStiffness_mNpmm * (m_gripTip.position - state.pose.position);
   out.fresh = stepped(m_grasp->lastStepStatus());
+  checkDamage(out);
 }
 
 void ToolMachine::stepProbe(const DeviceState& state, ToolOutput& out) noexcept {

@@ -119,6 +119,7 @@ TrajectorySample Trajectory::sample(double t) const noexcept {
   out.pose.position = (1.0 - u) * a.pose.position + u * b.pose.position;
   out.pose.orientation = a.pose.orientation.slerp(u, b.pose.orientation);
   out.button = a.button;
+  out.grip_N = a.grip_N;
   return out;
 }
 

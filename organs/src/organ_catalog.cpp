@@ -61,7 +61,10 @@ const std::set<std::string> kFields = {
     "name",        "description", "mesh",          "units",
     "mm_per_unit", "E_kPa",       "density_kg_m3", "damping_per_s",
     "r0_mm",       "alpha",       "cell_size_mm",  "region_cells",
-    "source",      "nu",          "support",       "far_cell_size_mm"};
+    "source",      "nu",          "support",       "far_cell_size_mm",
+    "jaws"};
+const std::set<std::string> kJawFields = {"mu_smooth", "mu_profiled", "crush_kPa", "tear_strain",
+                                          "source"};
 
 bool validName(const std::string& name) {
   return !name.empty() && name.size() <= 64 &&
@@ -131,6 +134,25 @@ OrganEntry readOrganEntry(const std::string& file, bool builtIn) {
     }
     e.supportBelow_mm = support["below_z_mm"].get<double>();
   }
+  if (doc.contains("jaws")) {
+    const json& jaws = doc["jaws"];
+    if (!jaws.is_object()) throw LoadError(file, 0, "'jaws' must be an object");
+    for (const auto& item : jaws.items()) {
+      if (!kJawFields.count(item.key())) {
+        throw LoadError(file, 0, "unknown field 'jaws." + item.key() + "'");
+      }
+    }
+    OrganEntry::Jaws j;
+    j.muSmooth = positive(jaws, "mu_smooth", file);
+    j.muProfiled = positive(jaws, "mu_profiled", file);
+    j.crush_kPa = positive(jaws, "crush_kPa", file);
+    j.tearStrain = positive(jaws, "tear_strain", file);
+    j.source = field<std::string>(jaws, "source", file);
+    if (j.muSmooth > 2.0 || j.muProfiled > 2.0) {
+      throw LoadError(file, 0, "'jaws.mu_smooth' and 'jaws.mu_profiled' must be at most 2");
+    }
+    e.jaws = j;
+  }
   e.source = field<std::string>(doc, "source", file);
   if (e.mesh.rfind(kBuiltIn, 0) == 0) {
     const std::string shape = e.mesh.substr(std::string(kBuiltIn).size());
@@ -161,6 +183,13 @@ json organEntryJson(const OrganEntry& e) {
   if (e.poissonRatio) doc["nu"] = *e.poissonRatio;
   if (e.farCellSize_mm) doc["far_cell_size_mm"] = *e.farCellSize_mm;
   if (e.supportBelow_mm) doc["support"] = {{"below_z_mm", *e.supportBelow_mm}};
+  if (e.jaws) {
+    doc["jaws"] = {{"mu_smooth", e.jaws->muSmooth},
+                   {"mu_profiled", e.jaws->muProfiled},
+                   {"crush_kPa", e.jaws->crush_kPa},
+                   {"tear_strain", e.jaws->tearStrain},
+                   {"source", e.jaws->source}};
+  }
   return doc;
 }
 
@@ -306,6 +335,13 @@ void applyMaterial(const OrganEntry& entry, core::GraspSettings& settings, core:
   settings.lattice.cells = entry.regionCells;
   core::applyModel(model, entry.poissonRatio.value_or(core::kTissuePoissonRatio), settings);
   if (entry.supportBelow_mm) settings.support = {true, *entry.supportBelow_mm};
+  if (entry.jaws) {
+    // The jaws' surface stays the caller's choice; the tissue's figures are the entry's.
+    settings.jaws.smoothFriction = entry.jaws->muSmooth;
+    settings.jaws.profiledFriction = entry.jaws->muProfiled;
+    settings.jaws.crush_kPa = entry.jaws->crush_kPa;
+    settings.jaws.tearStrain = entry.jaws->tearStrain;
+  }
 }
 
 namespace {

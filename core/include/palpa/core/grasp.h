@@ -1,5 +1,6 @@
 #pragma once
 
+#include <limits>
 #include <memory>
 #include <optional>
 
@@ -34,6 +35,30 @@ enum class GripMode {
 struct Support {
   bool below = false;
   double z_mm = 0.0;
+};
+
+// The jaws' faces: smooth, or profiled (teeth), which hold far better.
+enum class JawSurface { Profiled, Smooth };
+
+// How the jaws hold and when the tissue fails under them (the organ catalog's "jaws"; the
+// sources are in references.md, "Grip, slip and tear").
+struct JawSettings {
+  JawSurface surface = JawSurface::Profiled;
+  // Jaws on tissue, mu: two jaws hold a pull along the jaw plane up to 2 mu F_grip. At 5 N pull
+  // on pig caecum smooth jaws needed a 22 N pinch and profiled ones 3 N (Heijnsdijk et al.
+  // 2004): 0.11 and 0.8.
+  double smoothFriction = 0.11;
+  double profiledFriction = 0.8;
+  // Jaw pressure (grip over the footprint's area) that crushes [kPa]: the low end of the
+  // 210-650 kPa tip pressures that damaged rabbit liver (Cartmill et al. 1999).
+  double crush_kPa = 210.0;
+  // Strain at the grip (Grasp::gripStrain) that tears: liver capsule's ultimate local strain,
+  // 47 +- 29% (Brunon et al. 2010).
+  double tearStrain = 0.47;
+
+  double friction() const noexcept {
+    return surface == JawSurface::Smooth ? smoothFriction : profiledFriction;
+  }
 };
 
 struct GraspSettings {
@@ -71,6 +96,7 @@ struct GraspSettings {
   // 0.1-0.3 s; 0 lets go in one tick. An instant release of a stiff organ's pull is a shock
   // that CG needs 60-80 iterations a tick to follow (the gallbladder's 38 N).
   double releaseRamp_s = 0.1;
+  JawSettings jaws;
   SolverSettings solver;
 };
 
@@ -133,6 +159,24 @@ class Grasp {
   Wrench settle(const Pose& tip) noexcept;
   void release() noexcept;
 
+  // The jaws' pinch force [mN] from now on (Jaw grip). Until it is set the jaws hold whatever
+  // the pull (infinite grip), as before the jaws could slip.
+  void setGrip(double grip_mN) noexcept { m_grip_mN = grip_mN; }
+  double grip_mN() const noexcept { return m_grip_mN; }
+  // Jaw pressure [kPa]: the grip over the footprint's area (the grip bond's); 0 without one.
+  double jawPressure_kPa() const noexcept;
+  // Where the jaws hold the tissue [mm]: the finger's position plus the slip (Coupling: the
+  // finger's), at the last step.
+  const Eigen::Vector3d& jawCentre() const noexcept { return m_jawCentre; }
+  // How far the jaws have slid over the tissue since the grasp began [mm], in the jaw plane.
+  const Eigen::Vector3d& slip() const noexcept { return m_slip; }
+  // The pull along the jaw plane [mN] the jaws felt at the last step, before any sliding.
+  double jawPull_mN() const noexcept { return m_jawPull_mN; }
+  // The jaws slid at the last step: the pull along the jaw plane passed 2 mu F_grip.
+  bool sliding() const noexcept { return m_sliding; }
+  // The slip passed the jaw radius: the tissue has left the jaws (the caller releases).
+  bool tissueLeft() const noexcept { return m_slip.norm() > m_settings.jawRadius_mm; }
+
   GraspState state() const noexcept { return m_state; }
   StepStatus lastStepStatus() const noexcept { return m_lastReport.status; }
   // The last step's status and CG iterations.
@@ -160,6 +204,9 @@ class Grasp {
  private:
   Pose placeFinger(const Pose& tip) noexcept;  // op node target and anchors
   Wrench wrenchAt(const Pose& finger) const noexcept;
+  // Jaw grip, after the lattice stepped: slides the jaws (a return-mapping step) until the
+  // bond's pull along the jaw plane is at most 2 mu F_grip.
+  void holdByFriction() noexcept;
 
   const MeshBvh* m_bvh;
   GraspSettings m_settings;
@@ -177,6 +224,15 @@ class Grasp {
   int m_relaxingTicks = 0;  // since the release
   int m_releaseRamp = 0;    // ticks the jaws take to let go
   int m_releaseTicks = 0;   // of which are still to come
+  // Jaws that slip: the pinch force, the jaw plane's normal at grasp start (the surface's),
+  // the slide so far, and the jaws' pose at the last step.
+  double m_grip_mN = std::numeric_limits<double>::infinity();
+  Eigen::Vector3d m_jawNormal = Eigen::Vector3d::UnitZ();
+  Eigen::Vector3d m_slip = Eigen::Vector3d::Zero();
+  Eigen::Vector3d m_jawCentre = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d m_jawTurn = Eigen::Matrix3d::Identity();
+  double m_jawPull_mN = 0.0;
+  bool m_sliding = false;
 };
 
 }  // namespace palpa::core

@@ -68,6 +68,8 @@ class SurfaceBond {
   int pointCount() const noexcept { return m_points; }
   int cellCount() const noexcept { return static_cast<int>(m_cells.size()); }
   double area() const noexcept { return m_area; }  // of the embedded points [mm^2]
+  // M = sum h_p [mN/mm]: the body's force changes by -M dc when it moves by dc.
+  double stiffness() const noexcept { return m_totalM; }
   const Eigen::Vector3d& referencePoint() const noexcept { return m_reference; }
   std::span<const BondCell> cells() const noexcept { return m_cells; }
 

@@ -1,6 +1,7 @@
 #pragma once
 
 #include <cstdint>
+#include <limits>
 
 #include "palpa/core/pose.h"
 #include "palpa/haptics/device_info.h"
@@ -13,6 +14,12 @@ struct DeviceState {
   core::Pose pose;                                          // [mm], body to world
   Eigen::Vector3d velocity_mmps = Eigen::Vector3d::Zero();  // [mm/s]
   std::uint32_t buttons = 0;                                // bit 0: the grasp button
+  // A gripper's or analogue button's reading, 0 open to 1 closed; NaN: the device has none (a
+  // PHANToM's or the mouse's binary button), and the tool ramps its grip with the button.
+  double gripper = std::numeric_limits<double>::quiet_NaN();
+  // The pinch force the device asks for [mN] (a script's grip_N), in place of the tool's set
+  // grip; NaN: the tool's.
+  double grip_mN = std::numeric_limits<double>::quiet_NaN();
   bool grasp() const { return (buttons & 1u) != 0; }
 };
 

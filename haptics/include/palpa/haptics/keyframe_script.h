@@ -14,13 +14,16 @@ namespace palpa::haptics {
 //      {"move_mm": [0, 0, 20], "over_s": 1.0},            straight line, relative
 //      {"twist_deg": 45, "axis": [0, 0, 1], "over_s": 0.5},  about the tip, world axis
 //      {"hold_s": 0.5},
+//      {"grip_N": 3},                                     the jaws' pinch force from now on
+//      {"grip_N": 12, "over_s": 1.0},                     or ramped to it, linearly
 //      {"release": true},
 //      {"hold_s": 0.5}]}
 //
 // It becomes a Trajectory whose rows are the keyframes (twists split into turns of at most
 // 90 degrees so that the slerp between rows goes the scripted way), sampled at 1 kHz like the
-// CSV. Throws palpa::LoadError naming the file, and the line of a JSON syntax error or the
-// step and field that are wrong.
+// CSV. A grip_N may also ride on any other step, setting the grip from the step's start;
+// without any the tool's own grip applies. Throws palpa::LoadError naming the file, and the line of
+// a JSON syntax error or the step and field that are wrong.
 Trajectory loadKeyframeScript(const std::string& path);
 Trajectory parseKeyframeScript(const std::string& text, const std::string& name);
 

@@ -9,11 +9,13 @@
 
 namespace palpa::haptics {
 
-// Plays back the stylus of a recorded session, one sample per read(): the pose, buttons and
-// the device's clock as recorded, with the velocity the recording implies. Through a servo loop
-// whose tools hand each build over on its recorded tick (ToolSettings::handoverTicks, from
-// handoverTicks below) the same build reproduces the recorded forces exactly, of a live
-// session too. The wrenches it is sent are kept, to compare with the recording.
+// Plays back the stylus of a recorded session, one sample per read(): the pose, buttons, the
+// jaws' grip (when the recording has one: sessions before schema 4 do not, and their replay
+// ramps the tool's own) and the device's clock as recorded, with the velocity the recording
+// implies. Through a servo loop whose tools hand each build over on its recorded tick
+// (ToolSettings::handoverTicks, from handoverTicks below) the same build reproduces the recorded
+// forces exactly, of a live session too. The wrenches it is sent are kept, to compare with the
+// recording.
 class ReplayDevice final : public Device {
  public:
   ReplayDevice(std::vector<ServoSample> samples, DeviceInfo info);
@@ -30,6 +32,7 @@ class ReplayDevice final : public Device {
   std::vector<ServoSample> m_samples;
   DeviceInfo m_info;
   std::size_t m_next = 0;
+  bool m_recordedGrip = false;  // some sample has a grip: the jaws replay it
   core::Wrench m_lastWrench;
 };
 

@@ -39,6 +39,12 @@ struct ToolSettings {
   double wallDamping_mNspmm = 1.0;          // [mN/(mm/s)], against pushing into the wall
   double twistHoldStiffness_mNpmm = 200.0;  // twist: the spring that holds the hand at the grip
   double contactBand_mm = 3.0;              // the inside test runs only this close to the surface
+  // The jaws' pinch force once closed [mN]: subjects pulling 5 N pinched 6.8 +- 0.5 N
+  // (Westebring-van der Putten et al. 2004). A device's own grip (DeviceState::grip_mN)
+  // replaces it.
+  double gripForce_mN = 6800.0;
+  // A binary button closes (and opens) the jaws over this time [s], the grip ramping with them.
+  double gripRamp_s = 0.2;
 };
 
 struct ToolOutput {
@@ -46,6 +52,9 @@ struct ToolOutput {
   bool fresh = true;         // false when the lattice could not give this tick's wrench
   bool stepped = false;      // the lattice stepped this tick (Grasp::lastStep is this tick's)
   std::uint32_t events = 0;  // ToolEvent bits
+  double grip_mN = 0.0;      // the jaws' pinch force this tick
+  // A crush's jaw pressure or a tear's strain over its threshold on the tick it happened, else 0.
+  double damage = 0.0;
 };
 
 // The tools' state machine, one update per servo tick:
@@ -76,7 +85,12 @@ class ToolMachine {
   const core::Grasp* grasp() const noexcept { return m_grasp; }
   std::uint64_t graspId() const noexcept { return m_grasp != nullptr ? m_graspId : 0; }
   double lastBuild_ms() const noexcept { return m_lastBuild_ms; }
-  // The probe's proxy: where the tool meets the tissue [mm] (the tip when not probing).
+  // The jaws, 0 open to 1 closed (a gripper's reading, or the button's ramp), and their pinch
+  // force [mN]: the closure times the set grip (or the device's).
+  double jawClosure() const noexcept { return m_closure; }
+  double grip_mN() const noexcept { return m_grip_mN; }
+  // Where the tool meets the tissue [mm]: the probe's proxy, the jaws' centre as they hold
+  // (slip included) while grasping, else the tip.
   const Eigen::Vector3d& proxy() const noexcept { return m_proxy; }
   double probeMaxDepth_mm() const noexcept { return m_maxDepth_mm; }
   double probeStiffness_mNpmm() const noexcept { return m_probeStiffness; }
@@ -101,7 +115,12 @@ class ToolMachine {
   void drop() noexcept;
   // Whether the tip entered the surface this tick; if so, the probe contact starts.
   bool touches(const Eigen::Vector3d& tip, ToolOutput& out) noexcept;
+  void closeJaws(const DeviceState& state, bool button) noexcept;
   void stepGrasp(const DeviceState& state, ToolOutput& out) noexcept;
+  // After a grasp step: crush (once per grasp), tear and the tissue slipping out of the jaws;
+  // the last two let go.
+  void checkDamage(ToolOutput& out) noexcept;
+  void letGo(ToolOutput& out) noexcept;
   void stepProbe(const DeviceState& state, ToolOutput& out) noexcept;
 
   const core::MeshBvh& m_bvh;
@@ -130,6 +149,9 @@ class ToolMachine {
   double m_maxDepth_mm = 0.0;
   double m_probeStiffness = 0.0;
   double m_lastBuild_ms = 0.0;
+  double m_closure = 0.0;
+  double m_grip_mN = 0.0;
+  bool m_crushed = false;  // this grasp has crushed the tissue already
 };
 
 }  // namespace palpa::haptics

@@ -1,6 +1,7 @@
 #pragma once
 
 #include <istream>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -12,6 +13,8 @@ struct TrajectorySample {
   double t = 0.0;  // [s]
   core::Pose pose;
   bool button = false;  // grasp held
+  // The jaws' pinch force the script asks for [N] (keyframe scripts' grip_N); NaN: the tool's.
+  double grip_N = std::numeric_limits<double>::quiet_NaN();
 };
 
 // A scripted stylus path from CSV, header `t,x,y,z,qw,qx,qy,qz,button`: seconds, mm, a unit
@@ -29,7 +32,8 @@ class Trajectory {
   const std::vector<TrajectorySample>& rows() const { return m_rows; }
 
   // The pose at time t: position interpolated linearly and orientation by slerp between the
-  // rows around t; the button as in the last row at or before t. Clamped at both ends.
+  // rows around t; the button and the grip as in the last row at or before t. Clamped at both
+  // ends.
   TrajectorySample sample(double t) const noexcept;
 
  private:

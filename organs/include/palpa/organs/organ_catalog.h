@@ -33,6 +33,15 @@ struct OrganEntry {
   // "support": {"below_z_mm": z}, the surface at or below z glued in place; absent: none.
   std::optional<double> supportBelow_mm;
   std::string source;  // where the material figures come from
+  // "jaws": {"mu_smooth", "mu_profiled", "crush_kPa", "tear_strain", "source"}: how grasper
+  // jaws hold this tissue and when it fails under them; absent: core::JawSettings' (liver's).
+  struct Jaws {
+    double muSmooth = 0.11, muProfiled = 0.8;
+    double crush_kPa = 210.0;
+    double tearStrain = 0.47;
+    std::string source;
+  };
+  std::optional<Jaws> jaws;
 
   std::string file;  // the JSON file it was read from
   bool builtIn = false;
