@@ -100,6 +100,8 @@ Trajectory parseKeyframeScript(const std::string& text, const std::string& name)
     const int line =
         1 + static_cast<int>(std::count(text.begin(), text.begin() + static_cast<long>(end), '\n'));
     throw LoadError(name, line, "not valid JSON");
+  } catch (const json::out_of_range&) {
+    throw LoadError(name, 0, "a number out of range (beyond a double)");
   }
   Builder b(name);
   if (!doc.is_object() || !doc.contains("steps") || !doc["steps"].is_array() ||

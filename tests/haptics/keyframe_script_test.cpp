@@ -124,6 +124,42 @@ TEST(KeyframeScript, BadScriptsNameTheStepAndField) {
               "not a unit quaternion");
 }
 
+TEST(KeyframeScript, GripNSetsTheGripFromItsStepOnAndRampsWithOverS) {
+  const Trajectory t = parseKeyframeScript(R"({"start": {"position_mm": [0, 0, 80]}, "steps": [
+    {"grasp_at_mm": [0, 0, 46], "approach_s": 0.2, "grip_N": 3},
+    {"hold_s": 0.5},
+    {"grip_N": 1.5},
+    {"move_mm": [0, 0, 5], "over_s": 0.5},
+    {"grip_N": 11.5, "over_s": 1.0},
+    {"release": true}]})",
+                                           "grip.json");
+  EXPECT_EQ(t.sample(0.0).grip_N, 3.0);  // from the grasp step's start
+  EXPECT_EQ(t.sample(0.7).grip_N, 3.0);
+  EXPECT_EQ(t.sample(0.702).grip_N, 1.5);  // from the end of the hold on
+  EXPECT_EQ(t.sample(1.2).grip_N, 1.5);
+  // Ramped 10 N over 1 s from the move's end (1.201 s), a key per ms: 5 N up after 0.5 s.
+  EXPECT_NEAR(t.sample(1.701).grip_N, 6.5, 0.011);
+  EXPECT_NEAR(t.sample(2.2015).grip_N, 11.5, 1e-12);
+  EXPECT_EQ(t.sample(1e9).grip_N, 11.5);
+  EXPECT_FALSE(t.sample(1e9).button);
+}
+
+TEST(KeyframeScript, BadGripsNameTheStep) {
+  expectError(R"({"steps": [{"hold_s": 1}, {"grip_N": -1}]})",
+              "step 2: 'grip_N' must be a number of newtons, 0 or more");
+  expectError(R"({"steps": [{"hold_s": 1, "grip_N": "NaN"}]})",
+              "step 1: 'grip_N' must be a number of newtons, 0 or more");
+  expectError(R"({"steps": [{"grip_N": 1e999}]})", "a number out of range");
+  expectError(R"({"steps": [{"grip_N": [2]}]})", "step 1: 'grip_N' must be a number");
+  expectError(R"({"steps": [{"grip_N": 2, "over_s": 1}]})",
+              "step 1: a grip ramp ('over_s') needs an earlier grip_N");
+  EXPECT_TRUE(std::isnan(parseKeyframeScript(R"({"steps": [{"hold_s": 1}]})", "none.json")
+                             .sample(0.5)
+                             .grip_N));  // none given: the tool's own
+  expectError(R"({"steps": [{"grip_N": 2}, {"grip_N": 4, "over_s": 0}]})",
+              "step 2: 'over_s' must be a positive number");
+}
+
 TEST(KeyframeScript, MissingFileIsNamed) {
   try {
     loadKeyframeScript("/nonexistent/script.json");

@@ -89,6 +89,59 @@ TEST(ServoLoop, GraspStartBesideTheLoopAllocatesNothingOnTheServoThread) {
   EXPECT_GE(buildingTicks, 1);
 }
 
+TEST(ServoLoop, JawsThatSlideAndCrushAllocateNothingAndFillTheirSamples) {
+  // The tissue model's jaws on the sphere: held at 10 mN they slide along x, then the grip is
+  // raised to 12 N, past the crush pressure (210 kPa over the ~44 mm^2 footprint: 9.3 N).
+  SphereScene scene;
+  ScriptedDevice device(parseKeyframeScript(R"({"start": {"position_mm": [0, 0, 60]}, "steps": [
+      {"grasp_at_mm": [0, 0, 45], "approach_s": 0.1, "grip_N": 0.01},
+      {"move_mm": [3, 0, 0], "over_s": 2.0},
+      {"grip_N": 12, "over_s": 1.0},
+      {"hold_s": 0.5}]})",
+                                            "slide_crush.json"),
+                        phantomPremium15_6Dof());
+  ToolSettings jaws = tools(false);
+  core::applyModel(core::GraspModel::Tissue, core::kTissuePoissonRatio, jaws.grasp);
+  jaws.grasp.support = {true, -40.0};
+  ServoSettings settings;
+  settings.ringCapacity = 8192;
+  ServoLoop loop(device, scene.bvh, jaws, settings);
+  while (loop.tools().state() != ToolState::Grasping) {
+    loop.tick();
+    ASSERT_LT(loop.tickCount(), 1000u);
+  }
+  const std::size_t before = palpa::test::allocationCount();
+  while (!device.finished()) loop.tick();
+  EXPECT_EQ(palpa::test::allocationCount() - before, 0u);
+  EXPECT_EQ(loop.tools().state(), ToolState::Grasping);
+  EXPECT_LT(loop.tools().grasp()->slip().x(), -0.2);  // the jaws slid back over the tissue
+
+  std::vector<ServoSample> samples(8192);
+  const std::size_t n = loop.samples().pop(samples.data(), samples.size());
+  int crushes = 0;
+  for (std::size_t k = 0; k < n; ++k) {
+    const ServoSample& s = samples[k];
+    if ((s.toolEvents & kCrushed) != 0) {
+      ++crushes;
+      EXPECT_GT(s.damage, 1.0);
+      EXPECT_LT(s.damage, 1.01);
+      EXPECT_NEAR(s.grip_mN / loop.tools().grasp()->gripBond().area(), 210.0 * s.damage, 1e-9);
+    } else {
+      EXPECT_EQ(s.damage, 0.0);
+    }
+    if (s.tool != ToolState::Grasping) continue;
+    // The contact is the jaws' centre: behind the tip along x by the slide so far.
+    EXPECT_LE(s.contact_mm[0], s.position_mm[0] + 1e-9) << k;
+  }
+  EXPECT_EQ(crushes, 1);
+  // Half way through the slide the jaws hold at 10 mN, closed; at the end at 12 N.
+  EXPECT_NEAR(samples[1100].grip_mN, 10.0, 1e-9);
+  // At the end the contact lags the tip by the whole slide (x: the grasp point was on the axis).
+  EXPECT_NEAR(samples[n - 1].contact_mm[0] - samples[n - 1].position_mm[0],
+              loop.tools().grasp()->slip().x(), 0.05);
+  EXPECT_NEAR(samples[n - 1].grip_mN, 12000.0, 1e-6);
+}
+
 TEST(ServoLoop, EveryTickLeavesOneSampleInOrder) {
   SphereScene scene;
   ScriptedDevice device(parseKeyframeScript(kPullTwist, "pull_twist.json"),
