@@ -2,6 +2,7 @@
 add_library(palpa_bench STATIC
   bench/accuracy.cpp
   bench/fem_accuracy.cpp
+  bench/jaw_thresholds.cpp
   bench/paper_tables.cpp
   bench/servo_period.cpp
   bench/stability.cpp

@@ -266,6 +266,15 @@ void writeReport(const json& j, const std::string& dir) {
 
   md << "## 7. What modelling only what the scene needs buys\n\n"
      << localVsWholeTable(j["local_vs_whole"]);
+
+  md << "## 8. The jaws' thresholds\n\nScripted ramps through the servo loop on the liver "
+        "(its catalog entry's `jaws`).\n\n| threshold | set | reached | error [%] | within 5% "
+        "|\n|---|---|---|---|---|\n";
+  for (const json& r : j["jaw_thresholds"]["rows"]) {
+    md << "| " << r["threshold"].get<std::string>() << " [" << r["unit"].get<std::string>()
+       << "] | " << cell(r["set"]) << " | " << cell(r["reached"]) << " | " << cell(r["error_pct"])
+       << " | " << (r["within_5pct"].get<bool>() ? "yes" : "NO") << " |\n";
+  }
   if (!md) throw LoadError((root / "report.md").string(), 0, "write failed");
 }
 
@@ -281,7 +290,8 @@ int runBench(const BenchCommandOptions& o) {
                {"stability", bench::stability},
                {"servo_period", bench::servoPeriod},
                {"local_vs_whole", bench::localVsWhole},
-               {"fem_accuracy", bench::femAccuracy}};
+               {"fem_accuracy", bench::femAccuracy},
+               {"jaw_thresholds", bench::jawThresholds}};
   for (const auto& [name, run] : sections) {
     if (!o.only.empty() && o.only != name) continue;
     const auto t0 = std::chrono::steady_clock::now();
@@ -333,7 +343,7 @@ Action addBenchCommand(CLI::App& app) {
   cmd->add_option("--only", o->only, "run one section and print its figures")
       ->check(CLI::IsMember({"paper_tables", "conventional_vs_method", "speed_vs_error",
                              "mesh_size_independence", "stability", "servo_period",
-                             "local_vs_whole", "fem_accuracy"}))
+                             "local_vs_whole", "fem_accuracy", "jaw_thresholds"}))
       ->excludes("--report");
   return [o] { return runBench(*o); };
 }

@@ -91,7 +91,7 @@ add_dependencies(palpa_app_tests palpa)
 # palpa bench's sections at their quick sizes.
 set(PALPA_TEST_LIBS palpa_bench)
 palpa_test(palpa_bench_tests app/bench_paper_tables_test.cpp app/bench_accuracy_test.cpp
-  app/bench_stability_test.cpp app/bench_fem_accuracy_test.cpp)
+  app/bench_stability_test.cpp app/bench_fem_accuracy_test.cpp app/bench_jaw_thresholds_test.cpp)
 
 # train, review and score --images through the binary, on the tests' own X display.
 set(PALPA_TEST_LIBS palpa_xvfb)

@@ -36,6 +36,10 @@ nlohmann::json localVsWhole(const BenchOptions& options);
 // 8. The force against the finite-element reference (data/reference/fem_reference.json), for
 //    the paper's configuration and the corrected one at the catalog's cell size and half of it.
 nlohmann::json femAccuracy(const BenchOptions& options);
+// 9. The jaws' thresholds (the catalog liver's "jaws"), each reproduced by a scripted ramp
+//    through the servo loop: slip (the pull along the jaw plane against 2 mu F_grip), crush
+//    (the jaw pressure) and tear (the strain at the grip), with the error against the set value.
+nlohmann::json jawThresholds(const BenchOptions& options);
 // The corrected configuration on top of an organ's catalog settings.
 core::GraspSettings correctedSettings(const core::GraspSettings& catalog, double jawRadius_mm,
                                       double poissonRatio, double supportBelow_mm);

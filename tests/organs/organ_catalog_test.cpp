@@ -204,6 +204,39 @@ TEST_F(OrganCatalogFiles, FarCellSizeIsReadCheckedAndSetsTheCoarsestCells) {
   EXPECT_FALSE(catalog.find("sphere")->farCellSize_mm);
 }
 
+TEST_F(OrganCatalogFiles, JawsAreReadCheckedAndSetTheGraspsFrictionCrushAndTear) {
+  const std::string jaws =
+      R"({"mu_smooth": 0.1, "mu_profiled": 0.7, "crush_kPa": 300, "tear_strain": 0.4, )"
+      R"("source": "test"})";
+  const OrganEntry e = readOrganEntry(write("ok.json", entryWith("jaws", jaws)));
+  ASSERT_TRUE(e.jaws);
+  EXPECT_EQ(organEntryJson(e)["jaws"]["crush_kPa"].get<double>(), 300.0);
+  EXPECT_EQ(organEntryJson(e)["jaws"]["source"], "test");
+  core::GraspSettings g;
+  applyMaterial(e, g);
+  EXPECT_DOUBLE_EQ(g.jaws.friction(), 0.7);  // profiled unless the caller picks smooth
+  g.jaws.surface = core::JawSurface::Smooth;
+  EXPECT_DOUBLE_EQ(g.jaws.friction(), 0.1);
+  EXPECT_DOUBLE_EQ(g.jaws.crush_kPa, 300.0);
+  EXPECT_DOUBLE_EQ(g.jaws.tearStrain, 0.4);
+  expectEntryError(entryWith("jaws", "3"), "'jaws' must be an object");
+  expectEntryError(entryWith("jaws", R"({"mu": 0.3})"), "unknown field 'jaws.mu'");
+  expectEntryError(entryWith("jaws", R"({"mu_smooth": 0.1, "mu_profiled": 0.7, "crush_kPa": -1,)"
+                                     R"( "tear_strain": 0.4, "source": "x"})"),
+                   "'crush_kPa' must be a positive number");
+  expectEntryError(entryWith("jaws", R"({"mu_smooth": 0.1, "mu_profiled": 0.7, "crush_kPa": 1})"),
+                   "missing field 'tear_strain'");
+  // Every built-in organ says how jaws hold it, with the sources.
+  const OrganCatalog catalog = OrganCatalog::load(kBuiltIn, "");
+  for (const OrganEntry& b : catalog.entries()) {
+    ASSERT_TRUE(b.jaws) << b.name;
+    EXPECT_NE(b.jaws->source.find("Heijnsdijk"), std::string::npos) << b.name;
+    EXPECT_NE(b.jaws->source.find("Cartmill"), std::string::npos) << b.name;
+    EXPECT_NE(b.jaws->source.find("Brunon"), std::string::npos) << b.name;
+  }
+  EXPECT_DOUBLE_EQ(catalog.find("liver")->jaws->tearStrain, 0.47);
+}
+
 TEST(OrganCatalog, TheLiversCoarseFarFieldKeepsItsForce) {
   // The liver's far_cell_size_mm 20 halves its lattice; a 5 mm static pull by the 5 mm jaw
   // must feel the same as with the far field at the catalog's 10 mm cells.
