@@ -29,10 +29,10 @@ TEST(JawThresholdsBench, SlipCrushAndTearEachHappenWithinFivePercentOfTheirThres
     EXPECT_TRUE(r["within_5pct"].get<bool>());
   }
   EXPECT_TRUE(out["all_within_5pct"].get<bool>());
-  // The catalog liver's figures: profiled jaws at 0.1 N, 210 kPa, 47%.
+  // The catalog liver's figures: profiled jaws at 0.1 N, 210 kPa, 76%.
   EXPECT_DOUBLE_EQ(out["rows"][0]["set"].get<double>(), 2.0 * 0.8 * 100.0);
   EXPECT_DOUBLE_EQ(out["rows"][1]["set"].get<double>(), 210.0);
-  EXPECT_DOUBLE_EQ(out["rows"][2]["set"].get<double>(), 0.47);
+  EXPECT_DOUBLE_EQ(out["rows"][2]["set"].get<double>(), 0.76);
 }
 
 TEST(JawThresholdsBench, TheTissueLeavesTheJawsAfterSlidingTheirRadius) {

@@ -234,7 +234,7 @@ TEST_F(OrganCatalogFiles, JawsAreReadCheckedAndSetTheGraspsFrictionCrushAndTear)
     EXPECT_NE(b.jaws->source.find("Cartmill"), std::string::npos) << b.name;
     EXPECT_NE(b.jaws->source.find("Brunon"), std::string::npos) << b.name;
   }
-  EXPECT_DOUBLE_EQ(catalog.find("liver")->jaws->tearStrain, 0.47);
+  EXPECT_DOUBLE_EQ(catalog.find("liver")->jaws->tearStrain, 0.76);
 }
 
 TEST(OrganCatalog, TheLiversCoarseFarFieldKeepsItsForce) {

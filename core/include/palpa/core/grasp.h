@@ -53,8 +53,9 @@ struct JawSettings {
   // 210-650 kPa tip pressures that damaged rabbit liver (Cartmill et al. 1999).
   double crush_kPa = 210.0;
   // Strain at the grip (Grasp::gripStrain) that tears: liver capsule's ultimate local strain,
-  // 47 +- 29% (Brunon et al. 2010).
-  double tearStrain = 0.47;
+  // 47 +- 29% (Brunon et al. 2010), at its mean plus one deviation, which about 5 in 6
+  // capsules hold: a careful liver retract reaches 48% at the grip, a rough one 120%.
+  double tearStrain = 0.76;
 
   double friction() const noexcept {
     return surface == JawSurface::Smooth ? smoothFriction : profiledFriction;

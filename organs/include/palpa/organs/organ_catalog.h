@@ -38,7 +38,7 @@ struct OrganEntry {
   struct Jaws {
     double muSmooth = 0.11, muProfiled = 0.8;
     double crush_kPa = 210.0;
-    double tearStrain = 0.47;
+    double tearStrain = 0.76;
     std::string source;
   };
   std::optional<Jaws> jaws;
