@@ -2,10 +2,12 @@
 // replay reproducing the recorded forces exactly (of a live session too), a kill -9 in
 // mid-session, names stored verbatim, rescoring, and the exports.
 #include <gtest/gtest.h>
+
 #include <signal.h>
 #include <sqlite3.h>
 #include <sys/wait.h>
 #include <unistd.h>
+#include <algorithm>
 
 #include <chrono>
 #include <cstdio>
@@ -109,10 +111,15 @@ TEST_F(ScoreCommand, SamplesDumpEveryColumnWithTheSolversIterations) {
   std::getline(csv, header);
   EXPECT_EQ(header.rfind("tick,t_s,x_mm,y_mm,z_mm,qw,", 0), 0u) << header;
   EXPECT_NE(header.find(",grasp_id,cg_iterations"), std::string::npos) << header;
+  // The cg_iterations column by its place in the header (later schema versions follow it).
+  const auto column = std::count(
+      header.begin(), header.begin() + static_cast<long>(header.find("cg_iterations")), ',');
   long long rows = 0, iterations = 0;
   while (std::getline(csv, line)) {
     ++rows;
-    iterations += std::stoll(line.substr(line.rfind(',') + 1));
+    std::size_t at = 0;
+    for (long c = 0; c < column; ++c) at = line.find(',', at) + 1;
+    iterations += std::stoll(line.substr(at, line.find(',', at) - at));
   }
   EXPECT_EQ(rows, ticks);
   EXPECT_EQ(iterations, count(db, "SELECT sum(cg_iterations) FROM samples"));
