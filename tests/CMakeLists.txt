@@ -29,6 +29,7 @@ palpa_test(palpa_core_tests
   core/lattice_solver_test.cpp
   core/node_tangents_test.cpp
   core/grasp_test.cpp
+  core/jaw_grip_test.cpp
   core/solver_stability_test.cpp
   core/hermite_test.cpp
   core/triple_buffer_test.cpp
@@ -44,7 +45,8 @@ set(PALPA_TEST_LIBS palpa_haptics)
 palpa_test(palpa_haptics_tests haptics/trajectory_test.cpp haptics/force_safety_test.cpp
   haptics/keyframe_script_test.cpp haptics/scripted_device_test.cpp
   haptics/tool_machine_test.cpp haptics/servo_loop_test.cpp haptics/mouse_device_test.cpp
-  haptics/replay_capture_test.cpp haptics/damage_log_test.cpp haptics/probe_slide_test.cpp)
+  haptics/replay_capture_test.cpp haptics/damage_log_test.cpp haptics/probe_slide_test.cpp
+  haptics/jaw_tool_test.cpp)
 
 set(PALPA_TEST_LIBS palpa_data palpa_haptics)
 palpa_test(palpa_data_tests data/session_store_test.cpp data/recorder_test.cpp
@@ -91,7 +93,7 @@ add_dependencies(palpa_app_tests palpa)
 # palpa bench's sections at their quick sizes.
 set(PALPA_TEST_LIBS palpa_bench)
 palpa_test(palpa_bench_tests app/bench_paper_tables_test.cpp app/bench_accuracy_test.cpp
-  app/bench_stability_test.cpp app/bench_fem_accuracy_test.cpp)
+  app/bench_stability_test.cpp app/bench_fem_accuracy_test.cpp app/bench_jaw_thresholds_test.cpp)
 
 # train, review and score --images through the binary, on the tests' own X display.
 set(PALPA_TEST_LIBS palpa_xvfb)

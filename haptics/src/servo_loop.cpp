@@ -226,6 +226,8 @@ void ServoLoop::fillSample(const Hand& hand, int index, std::uint64_t tickIndex,
   sample.graspId = tools.graspId();
   const core::Grasp* grasp = tools.grasp();
   copy3(tools.proxy(), sample.contact_mm);
+  sample.grip_mN = hand.tool.grip_mN;
+  sample.damage = hand.tool.damage;
   if (hand.joined) {
     // Holding the other hand's lattice: its id, strain and solve are this hand's too.
     const ToolMachine& other = m_hands[1 - index]->tools;

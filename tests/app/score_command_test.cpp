@@ -192,10 +192,7 @@ TEST_F(ScoreCommand, ARunThatCrushesOrTearsScoresLowerThanACarefulOne) {
   ASSERT_EQ(rough.exitCode, 0) << rough.output;
   const long long damage =
       count(db, "SELECT count(*) FROM events WHERE session_id = 2 AND kind IN ('crush', 'tear')");
-  if (damage == 0) {
-    GTEST_SKIP() << "the 60 mm pull recorded no crush nor tear: the jaws' mechanics (slip, "
-                    "crush, tear) are not in this build yet";
-  }
+  ASSERT_GT(damage, 0) << "the 60 mm pull recorded no crush nor tear";
   const json c = readJson(path("careful.json"));
   const json t = readJson(path("torn.json"));
   auto damageItem = [](const json& doc) {
