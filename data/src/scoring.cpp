@@ -32,9 +32,9 @@ constexpr double kStrainSafe = 0.2;
 constexpr double kStrainZero = 0.6;
 
 // Damage: 1 without any; each crush costs kCrushCost times its severity (the pressure over the
-// crush threshold, 1 at it), so four crushes at the threshold leave nothing; a tear scores 0,
-// since a torn organ is a failed task. Slips do no damage and cost nothing here (the task's
-// progress and time pay for them); the reason counts them.
+// crush threshold, 1 at it), so four crushes at the threshold leave nothing; a tear scores 0
+// here and fails the task (the completion item scores 0 too). Slips do no damage and cost nothing
+// here (the task's progress and time pay for them); the reason counts them.
 constexpr double kCrushCost = 0.25;
 
 constexpr std::array<const char*, 7> kItems = {"completion", "force",  "time",  "economy",
@@ -65,6 +65,10 @@ Graded completion(std::span<const Metric> m, const Scenario& s) {
   if (!std::isfinite(p)) return {0.0, "no task_progress"};
   const ScenarioTask& t = s.task;
   const double progress = std::clamp(p, 0.0, 1.0);
+  // A torn organ is a failed task however far it was pulled (the other items keep the
+  // progress as their factor, the damage item scores the tear).
+  const double tears = metricValue(m, "tear_count");
+  if (std::isfinite(tears) && tears > 0.0) return {0.0, "failed: the tissue tore"};
   switch (t.kind) {
     case TaskKind::Retract:
       return {progress,
@@ -142,8 +146,8 @@ Graded damage(std::span<const Metric> m) {
     return {0.0, "no damage metrics"};
   }
   const double slips = metricValue(m, "slip_count");
-  const auto times = [](double n, const char* what) {
-    return num(n) + " " + what + (n == 1.0 ? "" : "s");
+  const auto times = [](double n, const std::string& what) {
+    return num(n) + " " + what + (n == 1.0 ? "" : what.back() == 'h' ? "es" : "s");
   };
   const std::string slipped =
       std::isfinite(slips) && slips > 0.0 ? ", " + times(slips, "slip") : "";

@@ -150,7 +150,8 @@ TEST_F(ScoreCommand, SamplesDumpEveryColumnWithTheSolversIterations) {
 
 // Every built-in scenario ships a careful script (slow, eased, under the safe force) and a
 // rough one (fast, overshooting, held over it); with the tissue's forces the rubric puts the
-// careful run at least 20 points above the rough one, both doing the whole task.
+// careful run at least 20 points above the rough one, which tears the tissue or does the whole
+// task over the safe force.
 TEST_F(ScoreCommand, EveryScenariosCarefulRunScoresTwentyPointsAboveItsRoughOne) {
   for (const char* scenario :
        {"sphere_retract", "liver_retract", "liver_twist", "liver_pull_twist", "kidney_probe"}) {
@@ -165,10 +166,15 @@ TEST_F(ScoreCommand, EveryScenariosCarefulRunScoresTwentyPointsAboveItsRoughOne)
     const json& careful = runs[0];
     const json& rough = runs[1];
     EXPECT_EQ(careful["score"]["completion"].get<double>(), 1.0) << scenario;
-    EXPECT_EQ(rough["score"]["completion"].get<double>(), 1.0) << scenario;
+    EXPECT_EQ(careful["metrics"]["tear_count"]["value"].get<double>(), 0.0) << scenario;
     const double safe_N = 2.0;
     EXPECT_LT(careful["metrics"]["peak_force_N"]["value"].get<double>(), safe_N) << scenario;
-    EXPECT_GT(rough["metrics"]["peak_force_N"]["value"].get<double>(), safe_N) << scenario;
+    // The rough run either tears the tissue (its jaws let go, the task fails) or does the
+    // whole task held over the safe force.
+    if (rough["metrics"]["tear_count"]["value"].get<double>() == 0.0) {
+      EXPECT_EQ(rough["score"]["completion"].get<double>(), 1.0) << scenario;
+      EXPECT_GT(rough["metrics"]["peak_force_N"]["value"].get<double>(), safe_N) << scenario;
+    }
     EXPECT_GE(careful["score"]["total"].get<double>(), rough["score"]["total"].get<double>() + 20.0)
         << scenario;
   }

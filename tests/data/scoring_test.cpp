@@ -194,7 +194,11 @@ TEST(ScoringTest, DamageLosesAQuarterPerUnitOfCrushSeverityAndAllOfItToATear) {
   const Score rough = scoreSession(crushed, s);
   const Score torn = scoreSession(with(crushed, "tear_count", 1.0), s);
   EXPECT_NEAR(careful.total - rough.total, 100.0 * 10.0 / 110.0 * 0.375, 1e-9);
-  EXPECT_NEAR(careful.total - torn.total, 100.0 * 10.0 / 110.0, 1e-9);
+  // A tear fails the task too: the completion item scores 0 with the damage item.
+  EXPECT_NEAR(careful.total - torn.total, 100.0 * (10.0 + s.weights.at("completion")) / 110.0,
+              1e-9);
+  EXPECT_EQ(item(torn, "completion").subscore, 0.0);
+  EXPECT_EQ(item(torn, "completion").reason, "failed: the tissue tore");
   EXPECT_EQ(item(rough, "damage").reason, "1 crush (severity 1.5, 0.25 a unit)");
   EXPECT_EQ(item(scoreSession(with(crushed, "slip_count", 2.0), s), "damage").reason,
             "1 crush (severity 1.5, 0.25 a unit), 2 slips");
