@@ -141,21 +141,11 @@ GraspStart Grasp::begin(const Pose& tip) {
       m_strainSprings.push_back(static_cast<int>(s));
     }
   }
-  // The jaw plane: the footprint's area-weighted normal (its sign does not matter), the
-  // closest triangle's where the footprint holds no whole triangle.
-  {
-    const double a = m_settings.jawRadius_mm;
-    Eigen::Vector3d n = Eigen::Vector3d::Zero();
-    for (int t = 0; t < mesh.triangleCount(); ++t) {
-      const Eigen::Vector3d c0 = mesh.corner(t, 0), c1 = mesh.corner(t, 1), c2 = mesh.corner(t, 2);
-      if (((c0 + c1 + c2) / 3.0 - closest.point).norm() <= a) n += (c1 - c0).cross(c2 - c0);
-    }
-    if (!(n.norm() > 0.0)) {
-      const int t = closest.triangle;
-      n = (mesh.corner(t, 1) - mesh.corner(t, 0)).cross(mesh.corner(t, 2) - mesh.corner(t, 0));
-    }
-    m_jawNormal = n.norm() > 0.0 ? Eigen::Vector3d(n.normalized()) : Eigen::Vector3d::UnitZ();
-  }
+  // The jaws close along the stylus's y (the shaft is its z, the hinge its x): the faces
+  // pinch a bite of tissue between them, so a pull in their plane, along the shaft (pulling the
+  // bite out, as a retraction does) or along the hinge, is held by friction alone, and a pull
+  // across the faces by the jaws themselves.
+  m_jawNormal = m_graspPose.orientation * Eigen::Vector3d::UnitY();
   m_slip.setZero();
   m_jawCentre = closest.point;
   m_jawTurn.setIdentity();

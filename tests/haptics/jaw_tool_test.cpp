@@ -3,7 +3,9 @@
 // the contact at the jaws' centre as they slide, the tissue slipping out, crush and tear.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <utility>
 
 #include "palpa/core/procedural_shapes.h"
 #include "palpa/haptics/tool_machine.h"
@@ -102,6 +104,30 @@ TEST(JawTool, TheTissueSlipsOutOfTheJawsAndTheForceDrops) {
     EXPECT_EQ(out.wrench.force.norm(), 0.0);
     EXPECT_EQ(out.events & kGraspStarted, 0u);
   }
+}
+
+// The jaws close along the stylus's y: a retraction (up the shaft, +z) pulls the bite out of
+// them and is held by friction alone, a pull across the faces (y) by the jaws.
+TEST(JawTool, ALooseGripLetsARetractionSlipButHoldsAPullAcrossTheFaces) {
+  SphereScene scene;
+  auto pull = [&](const Eigen::Vector3d& by) {
+    ToolMachine tools(scene.bvh, jawTools());
+    tools.update(at(kTop, true, 50.0));  // held at 50 mN: 2 mu F = 80 mN
+    std::uint32_t events = 0;
+    double peak = 0.0;
+    for (int k = 1; k <= 3000; ++k) {
+      const ToolOutput out = tools.update(at(kTop + by * (k / 3000.0), true, 50.0));
+      events |= out.events;
+      peak = std::max(peak, out.wrench.force.norm());
+    }
+    return std::pair<std::uint32_t, double>(events, peak);
+  };
+  const auto [up, upPeak] = pull(Eigen::Vector3d(0, 0, 15));
+  EXPECT_EQ(up & kSlipped, kSlipped);
+  EXPECT_LT(upPeak, 1.05 * 80.0);
+  const auto [across, acrossPeak] = pull(Eigen::Vector3d(0, 15, 0));
+  EXPECT_EQ(across & kSlipped, 0u);
+  EXPECT_GT(acrossPeak, 1.5 * 80.0);  // held beyond the friction limit (132 mN)
 }
 
 TEST(JawTool, CrushIsRecordedOnceWhenTheJawPressurePassesTheThreshold) {

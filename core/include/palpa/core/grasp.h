@@ -275,7 +275,8 @@ class Grasp {
   int m_relaxingTicks = 0;  // since the release
   int m_releaseRamp = 0;    // ticks the jaws take to let go
   int m_releaseTicks = 0;   // of which are still to come
-  // Jaws that slip: the pinch force, the jaw plane's normal at grasp start (the surface's),
+  // Jaws that slip: the pinch force, the jaw plane's normal at grasp start (the jaws' closing
+  // direction, the stylus's y),
   // the slide so far, and the jaws' pose at the last step.
   double m_grip_mN = std::numeric_limits<double>::infinity();
   Eigen::Vector3d m_jawNormal = Eigen::Vector3d::UnitZ();
