@@ -283,12 +283,14 @@ std::vector<Metric> oneHandMetrics(std::span<const core::ServoSample> samples,
 }
 
 // Both hands together: what adds up across hands is summed (travel, time and impulse above the
-// safe force, grasps), the rest is the worse hand's (the larger force, strain, jerk and time),
-// and the task is done by whichever hand did it (the larger progress, and the smaller economy
-// of the two: the pair moved no better than its worse hand).
+// safe force, grasps, and the damage done: slips, crushes, their severity, tears), the rest is the
+// worse hand's (the larger force, strain, jerk and time), and the task is done by whichever hand
+// did it (the larger progress, and the smaller economy of the two: the pair moved no better than
+// its worse hand).
 double together(const std::string& name, double left, double right) {
   if (name == "path_length_mm" || name == "time_above_safe_s" ||
-      name == "force_time_above_safe_Ns" || name == "grasp_count") {
+      name == "force_time_above_safe_Ns" || name == "grasp_count" || name == "slip_count" ||
+      name == "crush_count" || name == "crush_severity" || name == "tear_count") {
     return left + right;
   }
   if (name == "economy_of_motion") return std::min(left, right);

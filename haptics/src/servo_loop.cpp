@@ -172,7 +172,9 @@ void ServoLoop::joinOrLeave(int index) noexcept {
   }
   const ToolState own = hand.tools.state();
   const bool pressed = button && !hand.buttonWas;
-  if (!pressed || !held || shared->secondGrip() != nullptr ||
+  const core::Pose& tip = hand.state.pose;
+  if (!pressed || !held || shared->secondGrip() != nullptr || !hand.read ||
+      !tip.position.allFinite() || !tip.orientation.coeffs().allFinite() ||
       (own != ToolState::Free && own != ToolState::Relaxing)) {
     return;
   }
@@ -264,7 +266,11 @@ void ServoLoop::tick() noexcept {
     joined[h] = m_hands[h]->joined || (m_hands[h]->tool.events & kGraspEnded) != 0;
   }
   for (int h = 0; h < m_handCount; ++h) {
-    if (!joined[h]) act(*m_hands[h], dt);
+    if (joined[h]) {
+      m_hands[h]->tools.sitOut(m_hands[h]->state);
+    } else {
+      act(*m_hands[h], dt);
+    }
   }
   for (int h = 0; h < m_handCount; ++h) {
     Hand& hand = *m_hands[h];

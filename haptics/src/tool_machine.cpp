@@ -101,12 +101,20 @@ ToolOutput ToolMachine::update(const DeviceState& state) noexcept {
       m_state = ToolState::Free;
     }
   }
-  if (m_state == ToolState::Grasping) {
+  // A tear or slip lets go on its own tick: where it happened is still the jaws', not the tip.
+  const bool letGoNow = (out.events & (kTorn | kSlipped)) != 0 && m_grasp != nullptr;
+  if (m_state == ToolState::Grasping || letGoNow) {
     m_proxy = m_grasp->jawCentre();
   } else if (m_state != ToolState::Probing) {
     m_proxy = tip.position;
   }
   return out;
+}
+
+void ToolMachine::sitOut(const DeviceState& state) noexcept {
+  m_tick = m_updates++;
+  if (!state.pose.position.allFinite() || !state.pose.orientation.coeffs().allFinite()) return;
+  m_buttonWas = state.grasp() && m_settings.mode != ToolMode::Probe;
 }
 
 void ToolMachine::closeJaws(const DeviceState& state, bool button) noexcept {

@@ -141,6 +141,34 @@ TEST(MetricsTest, TwoHandsHaveMetricsAndScoresPerHandAndTogether) {
   EXPECT_GT(metricValue(m, "left_score"), metricValue(m, "right_score"));
 }
 
+// The damage both hands did adds up: two crushes of each hand are four, their severities
+// summed; the worst single one is the larger hand's.
+TEST(MetricsTest, TwoHandsDamageAddsUp) {
+  std::vector<ServoSample> left, right;
+  appendPull(left, Eigen::Vector3d(0, 0, 45), Eigen::Vector3d(0, 0, 0.02), 500);
+  appendPull(right, Eigen::Vector3d(30, 0, 40), Eigen::Vector3d(0, 0, 0.01), 500);
+  for (std::vector<ServoSample>* hand : {&left, &right}) {
+    for (const int k : {100, 200}) {
+      (*hand)[k].toolEvents |= core::kCrushed;
+      (*hand)[k].damage = hand == &left ? 1.0 : 1.5;
+    }
+  }
+  right[300].toolEvents |= core::kSlipped;
+  std::vector<ServoSample> both;
+  for (std::size_t k = 0; k < left.size(); ++k) {
+    right[k].hand = 1;
+    both.push_back(left[k]);
+    both.push_back(right[k]);
+  }
+  const std::vector<Metric> m = computeMetrics(both, retractScenario());
+  EXPECT_EQ(metricValue(m, "crush_count"), 4.0);
+  EXPECT_EQ(metricValue(m, "crush_severity"), 5.0);
+  EXPECT_EQ(metricValue(m, "slip_count"), 1.0);
+  EXPECT_EQ(metricValue(m, "tear_count"), 0.0);
+  EXPECT_EQ(metricValue(m, "max_damage"), 1.5);
+  EXPECT_EQ(metricValue(m, "left_crush_count"), 2.0);
+}
+
 TEST(MetricsTest, ProgressSoFarFollowsTheBestGraspTickByTick) {
   // A 10 mm pull from the target (half the task), a 30 mm pull from 15 mm beside it (outside
   // the tolerance: none), then a 16 mm pull back at the target: 0.5, held, then 0.8.

@@ -165,18 +165,22 @@ TEST(JawTool, TearLetsGoWhenTheStrainPassesTheThreshold) {
   ToolSettings settings = jawTools();
   settings.grasp.jaws.tearStrain = 0.05;  // reached within a few mm of pull
   ToolMachine tools(scene.bvh, settings);
-  tools.update(at(kTop, true, 20000.0));
+  // Grasped from 3 mm above: the jaws hold the surface 3 mm below the tip.
+  const Eigen::Vector3d above(0, 0, 3);
+  tools.update(at(kTop + above, true, 20000.0));
   double lastStrain = 0.0;
   int toreAt = -1;
   double damage = 0.0;
   for (int k = 1; k <= 6000; ++k) {
-    const ToolOutput out =
-        tools.update(at(kTop + Eigen::Vector3d(0, 0, 30.0 * k / 6000), true, 20000.0));
+    const Eigen::Vector3d tip = kTop + above + Eigen::Vector3d(0, 0, 30.0 * k / 6000);
+    const ToolOutput out = tools.update(at(tip, true, 20000.0));
     if ((out.events & kTorn) != 0) {
       toreAt = k;
       damage = out.damage;
       EXPECT_EQ(out.events & kGraspEnded, kGraspEnded);
       EXPECT_EQ(out.wrench.force.norm(), 0.0);
+      // Where it tore: the jaws, not the tip.
+      EXPECT_NEAR((tools.proxy() - (tip - above)).norm(), 0.0, 1e-6);
       break;
     }
     lastStrain = tools.grasp()->gripStrain();

@@ -216,6 +216,33 @@ TEST(TwoHands, TheRightHandsJawsJoinTheLeftsLatticeSoThatItsPullIsFeltByTheLeft)
   EXPECT_LT(drift.norm(), 0.2 * change.norm()) << drift.transpose();
 }
 
+// The left lets go while the right's jaws, joined to its lattice, stay closed: the right loses
+// the grip with the lattice and, its button still down, does not grasp again on its own.
+TEST(TwoHands, AJoinedHandThatLosesTheLatticeDoesNotGraspAgainWhileItsButtonStaysDown) {
+  TwoHandsOnTheLiver scene;
+  const Eigen::Vector3d l = scene.left.position;
+  const Eigen::Vector3d r = scene.right.position + Eigen::Vector3d(0, 0, 1);
+  const std::string script =
+      R"({"left": {"start": {"position_mm": )" + vec(l + Eigen::Vector3d(0, 0, 20)) +
+      R"(}, "steps": [{"grasp_at_mm": )" + vec(l) +
+      R"(, "approach_s": 0.1}, {"hold_s": 0.8}, {"release": true}, {"hold_s": 0.6}]},
+      "right": {"start": {"position_mm": )" +
+      vec(r + Eigen::Vector3d(0, 0, 20)) + R"(}, "steps": [{"hold_s": 0.4}, {"grasp_at_mm": )" +
+      vec(r) + R"(, "approach_s": 0.1}, {"hold_s": 1.1}]}})";
+  TwoHandRun run(scene, script, 1.6);
+  run.runTo(1550);
+  int started = 0, ended = 0;
+  for (const haptics::ServoSample& s : run.samples[1]) {
+    started += (s.toolEvents & haptics::kGraspStarted) != 0;
+    ended += (s.toolEvents & haptics::kGraspEnded) != 0;
+  }
+  EXPECT_EQ(started, 1);  // the join
+  EXPECT_EQ(ended, 1);    // when the left let go
+  EXPECT_TRUE(run.samples[1].back().buttons & 1u);
+  EXPECT_EQ(run.loop->tools(1).state(), haptics::ToolState::Free);
+  EXPECT_EQ(run.loop->tools(1).grasp(), nullptr);
+}
+
 TEST(TwoHands, TicksWithTwoToolsOnOneSharedLatticeAllocateNothing) {
   TwoHandsOnTheLiver scene;
   TwoHandRun run(scene, pullScript(scene, true), 2.2);

@@ -89,6 +89,10 @@ class ToolMachine {
   ToolMachine& operator=(const ToolMachine&) = delete;
 
   ToolOutput update(const DeviceState& state) noexcept;
+  // A tick in which this hand's jaws hold the other hand's lattice (ServoLoop): the tools do
+  // nothing, but count the tick (a replay's handover ticks are tick indices) and see the
+  // button, so that letting go of the shared lattice with the button still down is no press.
+  void sitOut(const DeviceState& state) noexcept;
 
   ToolState state() const noexcept { return m_state; }
   // The lattice being simulated (Grasping, Probing once handed over, Relaxing), else null.
