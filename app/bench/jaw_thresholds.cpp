@@ -5,6 +5,7 @@
 #include <Eigen/Core>
 #include <cmath>
 #include <nlohmann/json.hpp>
+#include <numbers>
 #include <stdexcept>
 #include <string>
 
@@ -114,22 +115,24 @@ json jawThresholds(const BenchOptions& /*options*/) {
         return false;
       });
 
-  // Crush: held at 1 N, the grip raised to 15 N over 3 s; the jaw pressure at the crush.
+  // Crush: held at 1 N, the grip raised to 25 N over 3 s; the pressure at the crush, from the
+  // grip the device recorded over the jaw's face (pi r^2).
+  const double face_mm2 = std::numbers::pi * tools.grasp.jawRadius_mm * tools.grasp.jawRadius_mm;
   double lastPressure = 0.0;
-  const Ramp crush =
-      runRamp(bvh, tools, top, 1.0, json::array({{{"grip_N", 15.0}, {"over_s", 3.0}}}),
-              [&](haptics::ServoLoop& loop, Ramp& r) {
-                const core::Grasp* grasp = loop.tools().grasp();
-                if (grasp == nullptr || loop.tools().state() != haptics::ToolState::Grasping)
-                  return false;
-                if (lastSample(loop).toolEvents & haptics::kCrushed) {
-                  r.value = grasp->jawPressure_kPa();
-                  r.lastBelow = lastPressure;
-                  return true;
-                }
-                lastPressure = grasp->jawPressure_kPa();
-                return false;
-              });
+  const Ramp crush = runRamp(
+      bvh, tools, top, 1.0, json::array({{{"grip_N", 25.0}, {"over_s", 3.0}}}),
+      [&](haptics::ServoLoop& loop, Ramp& r) {
+        if (loop.tools().grasp() == nullptr || loop.tools().state() != haptics::ToolState::Grasping)
+          return false;
+        const core::ServoSample& s = lastSample(loop);
+        if (s.toolEvents & haptics::kCrushed) {
+          r.value = s.grip_mN / face_mm2;
+          r.lastBelow = lastPressure;
+          return true;
+        }
+        lastPressure = s.grip_mN / face_mm2;
+        return false;
+      });
 
   // Tear: held at the tool's 6.8 N, pulled 60 mm up over 6 s; the strain at the grip at the
   // tear.

@@ -2,6 +2,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <numbers>
 
 namespace palpa::core {
 namespace {
@@ -292,8 +293,11 @@ Wrench Grasp::step(const Pose& tip) noexcept {
 }
 
 double Grasp::jawPressure_kPa() const noexcept {
-  const double area = m_gripBond.area();
-  return area > 0.0 ? m_grip_mN / area : 0.0;
+  // Over the jaw's face, pi r^2: the bonded patch is cut smaller (bondEdgeCorrection), a
+  // stiffness correction that says nothing of the area the jaws press on.
+  if (m_gripBond.empty()) return 0.0;
+  const double r = m_settings.jawRadius_mm;
+  return m_grip_mN / (std::numbers::pi * r * r);
 }
 
 void Grasp::holdByFriction() noexcept {

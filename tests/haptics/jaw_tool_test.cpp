@@ -136,8 +136,8 @@ TEST(JawTool, CrushIsRecordedOnceWhenTheJawPressurePassesTheThreshold) {
   settings.grasp.jaws.crush_kPa = 200.0;
   ToolMachine tools(scene.bvh, settings);
   tools.update(at(kTop, true, 1000.0));
-  const double area = tools.grasp()->gripBond().area();
-  ASSERT_GT(area, 20.0);
+  // The jaw's face, pi r^2 (the bonded patch is cut smaller, a stiffness correction).
+  const double area = M_PI * settings.grasp.jawRadius_mm * settings.grasp.jawRadius_mm;
   int crushes = 0;
   double pressureAtCrush = 0.0, damage = 0.0;
   // The grip raised by 10 mN a tick to 3 times the crush grip.

@@ -91,12 +91,12 @@ TEST(ServoLoop, GraspStartBesideTheLoopAllocatesNothingOnTheServoThread) {
 
 TEST(ServoLoop, JawsThatSlideAndCrushAllocateNothingAndFillTheirSamples) {
   // The tissue model's jaws on the sphere: held at 10 mN they slide along x, then the grip is
-  // raised to 12 N, past the crush pressure (210 kPa over the ~44 mm^2 footprint: 9.3 N).
+  // raised to 20 N, past the crush pressure (210 kPa over the 78.5 mm^2 jaw face: 16.5 N).
   SphereScene scene;
   ScriptedDevice device(parseKeyframeScript(R"({"start": {"position_mm": [0, 0, 60]}, "steps": [
       {"grasp_at_mm": [0, 0, 45], "approach_s": 0.1, "grip_N": 0.01},
       {"move_mm": [3, 0, 0], "over_s": 2.0},
-      {"grip_N": 12, "over_s": 1.0},
+      {"grip_N": 20, "over_s": 1.0},
       {"hold_s": 0.5}]})",
                                             "slide_crush.json"),
                         phantomPremium15_6Dof());
@@ -125,7 +125,8 @@ TEST(ServoLoop, JawsThatSlideAndCrushAllocateNothingAndFillTheirSamples) {
       ++crushes;
       EXPECT_GT(s.damage, 1.0);
       EXPECT_LT(s.damage, 1.01);
-      EXPECT_NEAR(s.grip_mN / loop.tools().grasp()->gripBond().area(), 210.0 * s.damage, 1e-9);
+      const double r = loop.tools().settings().grasp.jawRadius_mm;
+      EXPECT_NEAR(s.grip_mN / (M_PI * r * r), 210.0 * s.damage, 1e-9);
     } else {
       EXPECT_EQ(s.damage, 0.0);
     }
@@ -134,12 +135,12 @@ TEST(ServoLoop, JawsThatSlideAndCrushAllocateNothingAndFillTheirSamples) {
     EXPECT_LE(s.contact_mm[0], s.position_mm[0] + 1e-9) << k;
   }
   EXPECT_EQ(crushes, 1);
-  // Half way through the slide the jaws hold at 10 mN, closed; at the end at 12 N.
+  // Half way through the slide the jaws hold at 10 mN, closed; at the end at 20 N.
   EXPECT_NEAR(samples[1100].grip_mN, 10.0, 1e-9);
   // At the end the contact lags the tip by the whole slide (x: the grasp point was on the axis).
   EXPECT_NEAR(samples[n - 1].contact_mm[0] - samples[n - 1].position_mm[0],
               loop.tools().grasp()->slip().x(), 0.05);
-  EXPECT_NEAR(samples[n - 1].grip_mN, 12000.0, 1e-6);
+  EXPECT_NEAR(samples[n - 1].grip_mN, 20000.0, 1e-6);
 }
 
 TEST(ServoLoop, EveryTickLeavesOneSampleInOrder) {

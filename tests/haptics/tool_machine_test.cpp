@@ -270,6 +270,14 @@ TEST(ToolMachine, GraspingFromAProbeKeepsProbingUntilTheGraspIsHandedOver) {
     std::this_thread::sleep_for(std::chrono::microseconds(100));
   }
   ASSERT_EQ(tools.state(), ToolState::Probing);
+  // The probe's own lattice handed over and stepping for 20 ticks before the press, however
+  // loaded the machine (its first ticks start from rest).
+  for (int k = 0; k < 20000 && tools.grasp() == nullptr; ++k) {
+    tools.update(at(Eigen::Vector3d(0, 0, z), false));
+    std::this_thread::sleep_for(std::chrono::microseconds(100));
+  }
+  ASSERT_NE(tools.grasp(), nullptr);
+  for (int k = 0; k < 20; ++k) tools.update(at(Eigen::Vector3d(0, 0, z), false));
   ToolOutput out = tools.update(at(Eigen::Vector3d(0, 0, z), true));
   std::uint32_t events = out.events;
   for (int k = 0; k < 5000 && tools.state() == ToolState::Probing; ++k) {

@@ -200,7 +200,7 @@ class Grasp {
   // the pull (infinite grip), as before the jaws could slip.
   void setGrip(double grip_mN) noexcept { m_grip_mN = grip_mN; }
   double grip_mN() const noexcept { return m_grip_mN; }
-  // Jaw pressure [kPa]: the grip over the footprint's area (the grip bond's); 0 without one.
+  // Jaw pressure [kPa]: the grip over the jaw's face, pi jawRadius^2; 0 without a jaw bond.
   double jawPressure_kPa() const noexcept;
   // Where the jaws hold the tissue [mm]: the finger's position plus the slip (Coupling: the
   // finger's), at the last step.
