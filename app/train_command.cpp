@@ -98,10 +98,6 @@ class MouseInput final : public ui::PointerInput {
   std::size_t m_active = 0;
 };
 
-bool inContact(const core::ServoSample& s) {
-  return s.tool == core::ToolState::Grasping || s.tool == core::ToolState::Probing;
-}
-
 double norm3(const double* v) {
   return std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
 }
@@ -335,8 +331,7 @@ int runTrain(const TrainOptions& o) {
       // A sample a frame: the tick that started a grasp or a contact is seldom among them, so
       // its event is marked on the first sample that shows the tool in it.
       core::ServoSample kept = s;
-      const bool was = !history.empty() && inContact(history.back());
-      if (inContact(s) && (!was || history.back().graspId != s.graspId)) {
+      if (core::startsContact(history.empty() ? nullptr : &history.back(), s)) {
         kept.toolEvents |=
             s.tool == core::ToolState::Probing ? core::kContactStarted : core::kGraspStarted;
       }

@@ -65,7 +65,7 @@ int maxLatticeNodes(const GraspSettings& s, const Eigen::AlignedBox3d& bounds) {
   return maxLatticeNodes(params, bounds);
 }
 
-GraspStart Grasp::begin(const Pose& tip) {
+GraspStart Grasp::begin(const Pose& tip, const Eigen::Vector3d* gridAnchor) {
   const auto t0 = std::chrono::steady_clock::now();
   GraspStart start;
   const ClosestPoint closest = m_bvh->closestPoint(tip.position);
@@ -76,7 +76,12 @@ GraspStart Grasp::begin(const Pose& tip) {
   }
   const LatticeParams params = latticeParams(m_settings);
   Lattice lattice;
-  start.build = buildLattice(*m_bvh, closest.point, closest.triangle, params, lattice);
+  start.build = buildLattice(*m_bvh, gridAnchor != nullptr ? *gridAnchor : closest.point,
+                             closest.triangle, params, lattice);
+  if (gridAnchor != nullptr && start.build.status == BuildStatus::NoCells) {
+    lattice = Lattice();
+    start.build = buildLattice(*m_bvh, closest.point, closest.triangle, params, lattice);
+  }
   if (start.build.status != BuildStatus::Ok && start.build.status != BuildStatus::WholeObject) {
     start.status = GraspStatus::BuildFailed;
     return start;
@@ -88,6 +93,8 @@ GraspStart Grasp::begin(const Pose& tip) {
   m_fingerOrientation = m_graspPose.orientation;
   m_tipStart = tip.position;
   m_solver = std::make_unique<LatticeSolver>(m_lattice, m_settings.solver);
+  m_transfer.resize(6, m_lattice.nodeCount());
+  m_transferCount.resize(m_lattice.nodeCount());
   auto perArea = [this](int cell) { return bondStiffnessPerArea(cell); };
   const TriangleMesh& mesh = m_bvh->mesh();
   // The support holds a graded lattice; the paper's holds itself at the region's faces.
@@ -153,11 +160,30 @@ GraspStart Grasp::begin(const Pose& tip) {
   m_jawPull_mN = 0.0;
   m_sliding = false;
   m_state = GraspState::Holding;
+  if (m_settings.grip == GripMode::Jaw) measureContactStiffness(closest);
   m_lastReport = {};
   start.status = GraspStatus::Started;
   start.build_ms =
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   return start;
+}
+
+void Grasp::measureContactStiffness(const ClosestPoint& closest) noexcept {
+  // A micron along the surface, one step, and back to rest: far inside the linear range.
+  constexpr double kNudge_mm = 1e-3;
+  const TriangleMesh& mesh = m_bvh->mesh();
+  const int t = closest.triangle;
+  const Eigen::Vector3d n =
+      (mesh.corner(t, 1) - mesh.corner(t, 0)).cross(mesh.corner(t, 2) - mesh.corner(t, 0));
+  const Eigen::Vector3d along = n.unitOrthogonal();
+  const Eigen::Matrix3d I = Eigen::Matrix3d::Identity();
+  m_solver->setGripPose(closest.point + kNudge_mm * along, I);
+  m_solver->step();
+  m_contactStiffness = std::max(0.0, -m_solver->gripWrench().force.dot(along) / kNudge_mm);
+  for (int i = 0; i < m_lattice.nodeCount(); ++i) {
+    m_solver->setNodeState(i, m_lattice.restPositions.col(i), Eigen::Vector3d::Zero());
+  }
+  m_solver->setGripPose(closest.point, I);
 }
 
 double Grasp::bondStiffnessPerArea(int cell) const {
@@ -363,6 +389,64 @@ bool Grasp::slideGrip(const Eigen::Vector3d& point, const Eigen::Matrix3d& turn)
   // The bond's stiffness moved with it: the preconditioner's diagonal (holding: at scale 1).
   m_solver->setGripScale(1.0);
   return true;
+}
+
+void Grasp::takeDeformation(const Grasp& from) noexcept {
+  if (m_solver == nullptr || from.m_solver == nullptr) return;
+  const Lattice& old = from.m_lattice;
+  const Eigen::Matrix3Xd& oldX = from.m_solver->positions();
+  const Eigen::Matrix3Xd& oldV = from.m_solver->velocities();
+  const int nodes = m_lattice.nodeCount();
+  // Rows 0-2 of m_transfer: the displacement [mm]; rows 3-5: the velocity [mm/s].
+  for (int i = 0; i < nodes; ++i) {
+    Eigen::Vector3d rst;
+    const int cell = old.locate(m_lattice.restPositions.col(i), rst);
+    m_transferCount[i] = cell < 0 ? 0 : -1;
+    if (cell < 0) continue;
+    // The trilinear field of the cell's corners at rst.
+    m_transfer.col(i).setZero();
+    for (int c = 0; c < 8; ++c) {
+      const double w = ((c & 1) ? rst.x() : 1.0 - rst.x()) * ((c & 2) ? rst.y() : 1.0 - rst.y()) *
+                       ((c & 4) ? rst.z() : 1.0 - rst.z());
+      const int n = old.cellNodes[cell][c];
+      m_transfer.col(i).head<3>() += w * (oldX.col(n) - old.restPositions.col(n));
+      m_transfer.col(i).tail<3>() += w * oldV.col(n);
+    }
+  }
+  // Outside `from`'s cells: rings of neighbours, each from the ring placed before it.
+  constexpr int kRings = 4;
+  for (int ring = 0; ring < kRings; ++ring) {
+    for (int i = 0; i < nodes; ++i) {
+      if (m_transferCount[i] >= 0) m_transferCount[i] = 0;
+    }
+    for (const Spring& s : m_lattice.springs) {
+      const bool iPlaced = m_transferCount[s.i] < 0, jPlaced = m_transferCount[s.j] < 0;
+      if (iPlaced == jPlaced) continue;
+      const int to = iPlaced ? s.j : s.i, by = iPlaced ? s.i : s.j;
+      if (m_transferCount[to] == 0) m_transfer.col(to).setZero();
+      m_transfer.col(to) += m_transfer.col(by);
+      ++m_transferCount[to];
+    }
+    bool any = false;
+    for (int i = 0; i < nodes; ++i) {
+      if (m_transferCount[i] <= 0) continue;
+      m_transfer.col(i) /= m_transferCount[i];
+      any = true;
+    }
+    // This ring is placed only now, so that it did not feed itself.
+    for (int i = 0; i < nodes; ++i) {
+      if (m_transferCount[i] > 0) m_transferCount[i] = -1;
+    }
+    if (!any) break;
+  }
+  for (int i = 0; i < nodes; ++i) {
+    const bool placed = m_transferCount[i] < 0;
+    const Eigen::Vector3d d =
+        placed ? Eigen::Vector3d(m_transfer.col(i).head<3>()) : Eigen::Vector3d::Zero();
+    const Eigen::Vector3d v =
+        placed ? Eigen::Vector3d(m_transfer.col(i).tail<3>()) : Eigen::Vector3d::Zero();
+    m_solver->setNodeState(i, Eigen::Vector3d(m_lattice.restPositions.col(i) + d), v);
+  }
 }
 
 void Grasp::release() noexcept {

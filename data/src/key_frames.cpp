@@ -7,10 +7,6 @@
 namespace palpa::data {
 namespace {
 
-bool inContact(const core::ServoSample& s) {
-  return s.tool == core::ToolState::Grasping || s.tool == core::ToolState::Probing;
-}
-
 Eigen::Vector3d positionOf(const core::ServoSample& s) {
   return {s.position_mm[0], s.position_mm[1], s.position_mm[2]};
 }
@@ -44,8 +40,8 @@ std::vector<KeyFrame> chooseKeyFrames(std::span<const core::ServoSample> samples
   bool probe = false;
   for (std::size_t k = 0; k < samples.size(); ++k) {
     const core::ServoSample& s = samples[k];
-    if (!inContact(s)) continue;
-    if (k == 0 || !inContact(samples[k - 1]) || samples[k - 1].graspId != s.graspId) {
+    if (!core::inContact(s)) continue;
+    if (core::startsContact(k == 0 ? nullptr : &samples[k - 1], s)) {
       startPosition = positionOf(s);
       startOrientation = orientationOf(s);
     }

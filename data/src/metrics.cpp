@@ -28,10 +28,6 @@ double norm3(const double (&v)[3]) {
   return std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
 }
 
-bool inContact(const ServoSample& s) {
-  return s.tool == ToolState::Grasping || s.tool == ToolState::Probing;
-}
-
 // The sampling step [s]: the median of the positive time steps, so that a lost sample or a
 // late tick does not rescale the jerk. 1 ms (the servo rate) when there are none.
 double samplingStep(std::span<const ServoSample> samples) {

@@ -59,7 +59,9 @@ BuildResult GraspBuilder::build(const BuildRequest& request) {
   result.id = request.id;
   try {
     auto grasp = std::make_unique<core::Grasp>(m_bvh, m_settings);
-    const core::GraspStart start = grasp->begin(request.tip);
+    const bool anchored = request.gridAnchor.allFinite();
+    const core::GraspStart start =
+        grasp->begin(request.tip, anchored ? &request.gridAnchor : nullptr);
     result.status = start.status;
     result.distance_mm = start.distance_mm;
     result.build_ms = start.build_ms;

@@ -12,10 +12,28 @@ bool stepped(core::StepStatus s) {
   return s == core::StepStatus::Ok || s == core::StepStatus::NotConverged;
 }
 
-// A sliding probe catches up with a quarter of what the last tick was past mu N, per tick:
-// at a half it rang and grew on the sphere's sweep (probe_slide_test), at an eighth it fell
-// further behind.
-constexpr double kSlideGain = 4.0;
+// The probe's return mapping after the step: its passes, and the share past mu N it leaves.
+constexpr int kSlidePasses = 2;
+constexpr double kSlideTolerance = 1e-3;
+
+// A probe lattice's handover offset fades by this per tick: over ~20 ticks (20 ms at 1 kHz),
+// some ten of the lattice's own settling times after a handover.
+constexpr double kHandoverFade = 0.95;
+
+// A sliding probe's lattice is built again with its grids shifted by whole cells of this size
+// [mm]: the largest of its levels' cells that keeps the footprint in the finest level while
+// the contact is within half of it (per axis) of the finest level's centre. Every level of
+// that size or finer then lies on the old one's nodes, and carries its shape over unchanged.
+double followStep(const core::Grasp& grasp) {
+  const core::Lattice& lattice = grasp.lattice();
+  const double room =
+      0.5 * lattice.grid.cells * lattice.grid.cellSize - grasp.settings().jawRadius_mm;
+  double step = lattice.grid.cellSize;
+  for (const core::LatticeLevel& level : lattice.levels) {
+    if (level.grid.cellSize <= room * (1.0 + 1e-9)) step = std::max(step, level.grid.cellSize);
+  }
+  return step;
+}
 
 }  // namespace
 
@@ -30,14 +48,7 @@ ToolMachine::ToolMachine(const core::MeshBvh& bvh, const ToolSettings& settings)
       m_probeStiffness(settings.probeStiffness_mNpmm > 0.0
                            ? settings.probeStiffness_mNpmm
                            : 4.0 * settings.grasp.youngsModulus_kPa *
-                                 settings.grasp.lattice.cellSize_mm) {
-  // A disc of radius a bonded to a half-space, pushed sideways: 8 G a / (2 - nu) (Mindlin
-  // 1949; Johnson, Contact Mechanics, 7.2). The slide's gain: an organ of finite size is
-  // softer, so the slide falls short and the next ticks slide on.
-  const double nu = settings.grasp.poissonRatio;
-  const double G = settings.grasp.youngsModulus_kPa / (2.0 * (1.0 + nu));
-  m_tangentialStiffness = 8.0 * G * settings.grasp.jawRadius_mm / (2.0 - nu);
-}
+                                 settings.grasp.lattice.cellSize_mm) {}
 
 ToolMachine::~ToolMachine() {
   drop();
@@ -175,6 +186,7 @@ bool ToolMachine::touches(const Eigen::Vector3d& tip, ToolOutput& out) noexcept 
   m_normal = m_normalSign * n;
   m_entryNormal = m_normal;
   m_lastKnown = false;
+  m_handoverOffset.setZero();
   m_contact = closest.point;
   drop();  // a relaxing lattice gives way
   m_state = ToolState::Probing;
@@ -215,11 +227,12 @@ bool ToolMachine::handedOver(BuildResult& out) noexcept {
   return true;
 }
 
-void ToolMachine::requestBuild(const core::Pose& tip, Purpose purpose, ToolOutput& out) noexcept {
+void ToolMachine::requestBuild(const core::Pose& tip, Purpose purpose, ToolOutput& out,
+                               const Eigen::Vector3d& gridAnchor) noexcept {
   m_pendingId = ++m_nextId;
   m_pending = purpose;
   m_pendingTip = tip;
-  const BuildRequest request{m_pendingId, tip};
+  const BuildRequest request{m_pendingId, tip, gridAnchor};
   if (m_builder.beside()) {
     if (!m_builder.request(request)) {
       BuildResult failed;
@@ -253,6 +266,10 @@ void ToolMachine::adopt(const BuildResult& result, ToolOutput& out) noexcept {
   out.events |= kBuildHandedOver;
   if (replaying()) ++m_nextHandover;  // this tick's handover is spent
   m_lastBuild_ms = result.build_ms;
+  if (m_pending == Purpose::Follow) {
+    adoptFollow(result);
+    return;
+  }
   if (m_pending == Purpose::Probe) {
     if (result.grasp == nullptr) {
       out.events |= kBuildFailed;  // the penalty goes on carrying the contact
@@ -261,6 +278,7 @@ void ToolMachine::adopt(const BuildResult& result, ToolOutput& out) noexcept {
     } else {
       m_grasp = result.grasp;
       m_graspId = result.id;
+      m_followStep_mm = followStep(*m_grasp);
     }
     return;
   }
@@ -334,12 +352,15 @@ void ToolMachine::stepProbe(const DeviceState& state, ToolOutput& out) noexcept 
   m_proxy = x + excess * m_normal;
   core::Wrench w;
   if (m_grasp != nullptr) {
-    slideProbe();
+    predictSlide();
+    followProbe(out);
     core::Pose finger;
-    finger.position = m_proxy;
+    finger.position = m_proxy + m_handoverOffset;
+    m_handoverOffset *= kHandoverFade;
     w = m_grasp->step(finger);
     out.fresh = stepped(m_grasp->lastStepStatus());
     out.stepped = true;
+    if (out.fresh) returnSlide(w);
     m_lastProxy = m_proxy;
     m_lastForce = w.force;
     m_lastKnown = out.fresh;
@@ -358,38 +379,104 @@ void ToolMachine::stepProbe(const DeviceState& state, ToolOutput& out) noexcept 
   out.wrench = w;
 }
 
-void ToolMachine::slideProbe() noexcept {
-  if (!m_lastKnown) return;  // nothing measured yet
-  // The force if the contact sticks: the last tick's, plus the tissue's answer to the
-  // proxy's sideways move since [mN]; the normal force as it was.
+bool ToolMachine::slideTo(const Eigen::Vector3d& target) noexcept {
+  const core::ClosestPoint closest = m_bvh.closestPoint(target);
+  const Eigen::Vector3d normal = m_normalSign * normalAt(closest);
+  if (!(normal.norm() > 0.0)) return false;
+  const Eigen::Matrix3d turn =
+      Eigen::Quaterniond::FromTwoVectors(m_entryNormal, normal).toRotationMatrix();
+  if (!m_grasp->slideGrip(closest.point, turn)) return false;
+  m_contact = closest.point;
+  m_normal = normal;
+  return true;
+}
+
+void ToolMachine::predictSlide() noexcept {
+  const double K = m_grasp->contactStiffness();
+  if (!m_lastKnown || !(K > 0.0)) return;
+  // The force if the contact sticks: the last tick's, plus the contact's answer to the
+  // proxy's sideways move since, at its one-step stiffness [mN]; the normal force as it was.
   const Eigen::Vector3d& n = m_normal;
   const Eigen::Vector3d move = m_proxy - m_lastProxy;
-  const Eigen::Vector3d sideways = move - move.dot(n) * n;
   const double normal_mN = m_lastForce.dot(n);
-  const Eigen::Vector3d last = m_lastForce - normal_mN * n;
-  const Eigen::Vector3d tangential = last - m_tangentialStiffness * sideways;
+  const Eigen::Vector3d tangential = (m_lastForce - normal_mN * n) - K * (move - move.dot(n) * n);
   const double limit_mN = m_settings.probeFriction * std::max(0.0, normal_mN);
   const double t_mN = tangential.norm();
   if (!(t_mN > limit_mN)) return;  // inside the cone: it sticks
-  // Beyond it the material under the probe moves on, in the direction the tissue is pulled:
-  // with the proxy, as far as its move would take the force past mu N, and by a share of
-  // what the last tick was past it. A footprint bonded s further on pulls the tissue back by
-  // s, but the bond (50 times stiffer than the tissue) is felt at once and the organ's own
-  // compliance only over many ticks, so the catching up is spread over several ticks
-  // (kSlideGain); all at once it rings and grows.
-  const Eigen::Vector3d ahead = -tangential / t_mN;
-  const double follow =
-      std::min(std::max(0.0, sideways.dot(ahead)), (t_mN - limit_mN) / m_tangentialStiffness);
-  const double over = std::max(0.0, last.norm() - limit_mN) / (kSlideGain * m_tangentialStiffness);
-  const Eigen::Vector3d s = (follow + over) * ahead;
-  const core::ClosestPoint closest = m_bvh.closestPoint(m_contact + s);
-  const Eigen::Vector3d normal = m_normalSign * normalAt(closest);
-  if (!(normal.norm() > 0.0)) return;
+  // Beyond it the material under the probe moves on, in the direction the tissue is pulled, as
+  // far as the step will answer with mu N.
+  slideTo(m_contact - ((t_mN - limit_mN) / (1.0 * K * t_mN)) * tangential);
+}
+
+void ToolMachine::returnSlide(core::Wrench& w) noexcept {
+  // The nodes held where the step left them, sliding the footprint by s moves its embedded
+  // points by (grad x) s ~ s and leaves the jaw's targets, so the bond's force on the tip falls
+  // by M s (M = sum h_p, the bond's stiffness). The force is evaluated afresh after each pass;
+  // the second takes up what the surface's curvature and the cells' embedding changed.
+  const double M = m_grasp->gripBond().stiffness();
+  if (!(M > 0.0)) return;
+  for (int pass = 0; pass < kSlidePasses; ++pass) {
+    const Eigen::Vector3d& n = m_normal;
+    const double normal_mN = w.force.dot(n);
+    const Eigen::Vector3d tangential = w.force - normal_mN * n;
+    const double limit_mN = m_settings.probeFriction * std::max(0.0, normal_mN);
+    const double t_mN = tangential.norm();
+    if (!(t_mN > limit_mN * (1.0 + kSlideTolerance))) return;
+    if (!slideTo(m_contact - ((t_mN - limit_mN) / (M * t_mN)) * tangential)) return;
+    w = m_grasp->gripWrench();
+  }
+}
+
+}  // namespace palpa::haptics
+
+namespace palpa::haptics {
+
+void ToolMachine::followProbe(ToolOutput& out) noexcept {
+  if (m_pendingId != 0 || m_grasp->settings().grip != core::GripMode::Jaw) return;
+  const Eigen::Vector3d anchor = m_grasp->gridAnchor();
+  const Eigen::Vector3d cells = ((m_contact - anchor) / m_followStep_mm).array().round();
+  if (cells.isZero()) return;  // within half a step of the finest level's centre
+  m_pendingNormal = m_normal;
+  core::Pose contact;
+  contact.position = m_contact;
+  requestBuild(contact, Purpose::Follow, out, anchor + m_followStep_mm * cells);
+}
+
+void ToolMachine::adoptFollow(const BuildResult& result) noexcept {
+  if (result.grasp == nullptr) {
+    // The old lattice carries on; the next ask waits until the contact has slid as far again.
+    return;
+  }
+  if (m_state != ToolState::Probing || m_grasp == nullptr) {
+    m_builder.retire(result.grasp);
+    return;
+  }
+  core::Grasp* next = result.grasp;
+  next->takeDeformation(*m_grasp);
+  // The contact went on sliding while the lattice was built: its footprint goes where the
+  // contact is now.
   const Eigen::Matrix3d turn =
-      Eigen::Quaterniond::FromTwoVectors(m_entryNormal, normal).toRotationMatrix();
-  if (!m_grasp->slideGrip(closest.point, turn)) return;
-  m_contact = closest.point;
-  m_normal = normal;
+      Eigen::Quaterniond::FromTwoVectors(m_pendingNormal, m_normal).toRotationMatrix();
+  if (!m_contact.isApprox(next->gripPoint())) next->slideGrip(m_contact, turn);
+  // Where the old cells' nodes are not the new ones' (the coarsest levels), the new cells
+  // resample the tissue's shape, and the bond, some 50 times stiffer than the tissue, turns
+  // the microns that moves the footprint into a jolt. The probe's tip in the new lattice is
+  // offset so that the old lattice's force on it carries on, F(c + delta) = F(c) - M delta,
+  // and the offset fades as the new lattice settles.
+  const core::SurfaceBond& bond = next->gripBond();
+  if (m_lastKnown && bond.stiffness() > 0.0) {
+    const Eigen::Vector3d c = m_lastProxy + m_handoverOffset;
+    const Eigen::Matrix3d I = Eigen::Matrix3d::Identity();
+    const Eigen::Vector3d now = bond.wrench(next->solver().positions(), c, I).force;
+    const Eigen::Vector3d was =
+        m_grasp->gripBond().wrench(m_grasp->solver().positions(), c, I).force;
+    m_handoverOffset += (now - was) / bond.stiffness();
+  }
+  drop();
+  m_grasp = next;
+  m_graspId = result.id;
+  m_entryNormal = m_pendingNormal;
+  m_followStep_mm = followStep(*m_grasp);
 }
 
 }  // namespace palpa::haptics

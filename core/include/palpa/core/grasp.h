@@ -160,8 +160,17 @@ class Grasp {
  public:
   Grasp(const MeshBvh& bvh, const GraspSettings& settings);
 
-  // Set-up, allocates: finds the operation point and builds the lattice and solver.
-  GraspStart begin(const Pose& tip);
+  // Set-up, allocates: finds the operation point and builds the lattice and solver. The
+  // lattice's grids are laid with a node at `gridAnchor` on every level (null: at the
+  // operation point), so that a lattice built again elsewhere on the same anchors' spacing
+  // has its nodes where the first one's were (a sliding probe's, ToolMachine); where no cell
+  // holds the anchor the grids are laid at the operation point after all.
+  GraspStart begin(const Pose& tip, const Eigen::Vector3d* gridAnchor = nullptr);
+  // Where begin() laid the grids: a node of every level [mm].
+  Eigen::Vector3d gridAnchor() const noexcept {
+    return m_lattice.grid.origin +
+           m_lattice.grid.cellSize * m_lattice.grid.operationNode.cast<double>();
+  }
   // One haptic tick: moves the finger, steps the lattice, returns the wrench on the hand.
   // While relaxing after an elastic release it steps on and returns zero.
   Wrench step(const Pose& tip) noexcept;
@@ -176,8 +185,26 @@ class Grasp {
   // false (and the footprint as it was) when not holding a jaw's bond, or when none of the
   // moved footprint lies in the lattice.
   bool slideGrip(const Eigen::Vector3d& point, const Eigen::Matrix3d& turn) noexcept;
+  // Jaw grip: the jaws' stiffness against a sideways move over one step from rest [mN/mm], the
+  // bond in series with the tissue near it as the solver answers within a tick (begin()
+  // measures it): what a sliding probe's next tick will feel of its move (ToolMachine).
+  double contactStiffness() const noexcept { return m_contactStiffness; }
+  // The jaws' wrench on the hand [mN, mN*mm] at the lattice's current positions: after a
+  // slideGrip(), the moved footprint's (Jaw grip; zero otherwise).
+  Wrench gripWrench() const noexcept {
+    return m_solver != nullptr ? m_solver->gripWrench() : Wrench{};
+  }
   // The footprint's centre on the organ at rest: the grasp point, or where slideGrip moved it.
   const Eigen::Vector3d& gripPoint() const noexcept { return m_gripPoint; }
+  // A sliding probe's lattice rebuilt further along (the same organ, a freshly begun grasp):
+  // this lattice takes the deformation `from` holds, so that the tissue the probe has pushed
+  // and dragged stays so. A node whose rest position lies in one of `from`'s cells moves as
+  // that cell's trilinear field moves it (what the surface embedded there does); a node outside
+  // them (beyond the organ, where the two grids' cells differ) takes the mean displacement of
+  // its spring neighbours that moved, spread out a few rings. Velocities likewise: the tissue
+  // under a sliding probe is moving, and a lattice handed over at rest would jolt the hand.
+  // Allocation-free (the scratch is sized at begin()).
+  void takeDeformation(const Grasp& from) noexcept;
 
   // Two hands on one lattice. Set-up, allocates: a second hand's jaws at the surface nearest
   // `tip`, in this lattice. It reads only what stepping does not change (the lattice's rest
@@ -248,6 +275,9 @@ class Grasp {
   // A bond's stiffness per area in a cell, gamma E / L_cell [mN/mm^3].
   double bondStiffnessPerArea(int cell) const;
   Wrench wrenchAt(const Pose& finger) const noexcept;
+  // contactStiffness(): a nudge of the jaws along the surface at `closest`, one step, and the
+  // lattice back at rest.
+  void measureContactStiffness(const ClosestPoint& closest) noexcept;
   // Jaw grip, after the lattice stepped: slides the jaws (a return-mapping step) until the
   // bond's pull along the jaw plane is at most 2 mu F_grip.
   void holdByFriction() noexcept;
@@ -262,11 +292,16 @@ class Grasp {
   SurfaceBond m_gripBond, m_supportBond;
   const SecondGrip* m_second = nullptr;  // not owned
   std::vector<int> m_strainSprings;      // lattice springs that gripStrain() averages
+  // takeDeformation()'s scratch: 6 x #nodes displacements [mm] and velocities [mm/s] summed,
+  // and per node how many summed (-1: placed already).
+  Eigen::Matrix<double, 6, Eigen::Dynamic> m_transfer;
+  std::vector<int> m_transferCount;
   // Jaw grip: the footprint's points about the grasp point [mm] and areas [mm^2] as begin()
   // cut them, room for them moved (slideGrip), its bond's gamma E [kPa], and its centre.
   std::vector<Eigen::Vector3d> m_footprintOffsets, m_footprintMoved;
   std::vector<double> m_footprintAreas;
   double m_gripStiffness = 0.0;
+  double m_contactStiffness = 0.0;  // [mN/mm], contactStiffness()
   Eigen::Vector3d m_gripPoint = Eigen::Vector3d::Zero();
   Pose m_graspPose;                                                         // (p0, q0)
   Eigen::Quaterniond m_fingerOrientation = Eigen::Quaterniond::Identity();  // at the last step

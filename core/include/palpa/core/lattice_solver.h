@@ -111,6 +111,12 @@ class LatticeSolver {
   const Eigen::Matrix3Xd& positions() const noexcept { return m_x; }
   const Eigen::Matrix3Xd& velocities() const noexcept { return m_v; }
   void setPositions(const Eigen::Matrix3Xd& x) noexcept { m_x = x; }
+  // A node's position [mm] and velocity [mm/s], the latter also CG's guess for the next step.
+  void setNodeState(int node, const Eigen::Vector3d& x, const Eigen::Vector3d& v) noexcept {
+    m_x.col(node) = x;
+    m_v.col(node) = v;
+    m_vPrevious.col(node) = v;
+  }
   int nodeCount() const noexcept { return static_cast<int>(m_x.cols()); }
   const SolverSettings& settings() const noexcept { return m_settings; }
 

@@ -133,4 +133,19 @@ struct ServoSample {
 // The hands a servo loop can run (ServoSample::hand).
 inline constexpr int kMaxHands = 2;
 
+// The tool holds or touches the tissue.
+inline bool inContact(const ServoSample& s) noexcept {
+  return s.tool == ToolState::Grasping || s.tool == ToolState::Probing;
+}
+
+// Whether `s` starts a contact after `previous` (null: nothing before): a touch, or a grasp on
+// a lattice that is not the last sample's. A probe's contact goes on across its lattices'
+// handovers (the penalty's to the first lattice, and each one built further along as the
+// contact slides), which change the sample's graspId.
+inline bool startsContact(const ServoSample* previous, const ServoSample& s) noexcept {
+  if (!inContact(s)) return false;
+  if (previous == nullptr || !inContact(*previous) || previous->tool != s.tool) return true;
+  return s.tool == ToolState::Grasping && previous->graspId != s.graspId;
+}
+
 }  // namespace palpa::core

@@ -2,6 +2,7 @@
 
 #include <atomic>
 #include <cstdint>
+#include <limits>
 #include <memory>
 #include <mutex>
 #include <thread>
@@ -16,6 +17,8 @@ namespace palpa::haptics {
 struct BuildRequest {
   std::uint64_t id = 0;
   core::Pose tip;  // the grasp looks for the surface nearest this
+  // Where the lattice's grids are laid (Grasp::begin's gridAnchor); NaN: at the grasp point.
+  Eigen::Vector3d gridAnchor = Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
 };
 
 struct BuildResult {

@@ -1,6 +1,7 @@
 #pragma once
 
 #include <cstdint>
+#include <limits>
 #include <memory>
 #include <vector>
 
@@ -78,9 +79,14 @@ struct ToolOutput {
 // has Coulomb friction: the footprint bonded about the contact point sticks to the same
 // material while the tangential force is within mu N (probeFriction), and beyond it the
 // contact point slides on the organ at rest, the footprint embedded afresh there, by what
-// brings the tangential force back to mu N; the proxy, where the bond holds the tissue, stays
-// on the deformed surface. The paper's coupling grip sticks where it entered. update()
-// allocates nothing when the builder works beside the loop (a replay's builds, inline, do).
+// brings the tangential force back to mu N: before the step, as far as the tissue's one-step
+// answer calls for, and after it, a return mapping of what is left past the cone. The proxy,
+// where the bond holds the tissue, stays on the deformed surface. As the contact slides, the
+// probe's lattice is built again about it (beside the loop), its grids laid on the old one's
+// nodes, and the new lattice takes over the old one's shape and motion, so that the footprint
+// stays in the finest cells and the hand feels no step. The paper's coupling grip sticks
+// where it entered. update() allocates nothing when the builder works beside the loop (a
+// replay's builds, inline, do).
 class ToolMachine {
  public:
   ToolMachine(const core::MeshBvh& bvh, const ToolSettings& settings);
@@ -119,7 +125,9 @@ class ToolMachine {
   const GraspBuilder& builder() const noexcept { return m_builder; }
 
  private:
-  enum class Purpose : std::uint8_t { Grasp, Probe };
+  // Probe: the contact's first lattice; Follow: the sliding probe's lattice rebuilt about
+  // where the contact has slid to, taking over the old one's deformation.
+  enum class Purpose : std::uint8_t { Grasp, Probe, Follow };
 
   bool replaying() const noexcept { return !m_settings.handoverTicks.empty(); }
   // Replaying: whether this tick is the next recorded handover.
@@ -127,7 +135,10 @@ class ToolMachine {
   // The pending build's result, if it reaches the tools now: from the builder's ring beside
   // the loop, or, replaying, the held inline build on its recorded tick.
   bool handedOver(BuildResult& out) noexcept;
-  void requestBuild(const core::Pose& tip, Purpose purpose, ToolOutput& out) noexcept;
+  // gridAnchor: where the lattice's grids are laid (BuildRequest; NaN: at the grasp point).
+  void requestBuild(const core::Pose& tip, Purpose purpose, ToolOutput& out,
+                    const Eigen::Vector3d& gridAnchor = Eigen::Vector3d::Constant(
+                        std::numeric_limits<double>::quiet_NaN())) noexcept;
   void adopt(const BuildResult& result, ToolOutput& out) noexcept;
   void drop() noexcept;
   // Whether the tip entered the surface this tick; if so, the probe contact starts.
@@ -141,9 +152,17 @@ class ToolMachine {
   void stepProbe(const DeviceState& state, ToolOutput& out) noexcept;
   // The outward normal at a closest point of the organ at rest, or zero where it has none.
   Eigen::Vector3d normalAt(const core::ClosestPoint& closest) const noexcept;
-  // The friction cone, before the lattice steps: slides the probe's footprint where the
-  // tangential force would exceed mu N.
-  void slideProbe() noexcept;
+  // The friction cone. Before the step, the slide the tissue's one-step answer to the proxy's
+  // move calls for (Grasp::contactStiffness); after it, a return mapping of what the step still
+  // left past mu N, `w` becoming the tissue's force once it has slid.
+  void predictSlide() noexcept;
+  void returnSlide(core::Wrench& w) noexcept;
+  // The probe's footprint onto the surface nearest `target`; false where it cannot go.
+  bool slideTo(const Eigen::Vector3d& target) noexcept;
+  // A sliding probe whose footprint nears the edge of its lattice's finest level asks for a
+  // lattice built about the contact; adoptFollow() hands the deformation over to it.
+  void followProbe(ToolOutput& out) noexcept;
+  void adoptFollow(const BuildResult& result) noexcept;
 
   const core::MeshBvh& m_bvh;
   ToolSettings m_settings;
@@ -168,13 +187,18 @@ class ToolMachine {
   Eigen::Vector3d m_contact = Eigen::Vector3d::Zero();
   Eigen::Vector3d m_normal = Eigen::Vector3d::UnitZ();  // outward, at the probe's contact
   Eigen::Vector3d m_proxy = Eigen::Vector3d::Zero();
-  Eigen::Vector3d m_entryNormal = Eigen::Vector3d::UnitZ();  // where the probe's lattice was cut
+  Eigen::Vector3d m_entryNormal = Eigen::Vector3d::UnitZ();    // where the probe's lattice was cut
+  Eigen::Vector3d m_pendingNormal = Eigen::Vector3d::UnitZ();  // the same, for a Follow build
+  // A Follow build shifts the grids by whole steps of this [mm] (followStep), once the contact
+  // is more than half a step from the finest level's centre along an axis.
+  double m_followStep_mm = 0.0;
+  // Added to the probe's tip in its lattice after a Follow handover, fading [mm] (adoptFollow).
+  Eigen::Vector3d m_handoverOffset = Eigen::Vector3d::Zero();
   double m_normalSign = 1.0;  // -1 on an inside-out mesh, whose normals point in
   // The probe's last lattice step: its proxy and the force on the hand (both sides) [mm, mN].
   Eigen::Vector3d m_lastProxy = Eigen::Vector3d::Zero();
   Eigen::Vector3d m_lastForce = Eigen::Vector3d::Zero();
   bool m_lastKnown = false;
-  double m_tangentialStiffness = 0.0;  // the contact's, against a sideways move [mN/mm]
   double m_maxDepth_mm = 0.0;
   double m_probeStiffness = 0.0;
   double m_lastBuild_ms = 0.0;
