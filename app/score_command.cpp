@@ -104,14 +104,18 @@ int runScore(const ScoreOptions& o) {
   // A replay renders through the recorded device's limits, as the session did.
   const haptics::DeviceInfo info =
       replayed ? sessionDevice(replayed->info) : haptics::phantomPremium15_6Dof();
-  // Each hand's recorded handovers, when replaying.
-  std::vector<std::vector<std::uint64_t>> handovers;
+  // Live pacing builds lattices beside the loop; as fast as possible, inline and reproducible.
+  const haptics::ToolSettings tools = sessionTools(&scenario, organ.entry, o.realtime);
+  // Each hand's tools: a replay's with its jaws as recorded and its recorded handovers.
+  std::vector<haptics::ToolSettings> handTools{tools};
   if (replayed) {
     const int hands = haptics::handCount(replayed->samples);
+    handTools.clear();
     for (int h = 0; h < hands; ++h) {
       std::vector<core::ServoSample> own = haptics::handSamples(replayed->samples, h);
       ticks = std::max<std::uint64_t>(ticks, own.size());
-      handovers.push_back(haptics::handoverTicks(own));
+      haptics::ToolSettings& hand = handTools.emplace_back(haptics::replayTools(tools, own));
+      hand.handoverTicks = haptics::handoverTicks(own);
       devices.push_back(std::make_unique<haptics::ReplayDevice>(std::move(own), info));
     }
     input = "replay of session " + std::to_string(o.replay);
@@ -137,19 +141,15 @@ int runScore(const ScoreOptions& o) {
 
   const core::TriangleMesh& mesh = organ.mesh.mesh;
   const core::MeshBvh bvh(mesh);
-  // Live pacing builds lattices beside the loop; as fast as possible, inline and reproducible.
   // A replay hands each build over on the tick the recorded session did, live or not.
-  haptics::ToolSettings tools = sessionTools(&scenario, organ.entry, o.realtime);
-  if (replayed) tools.handoverTicks = handovers[0];
+  if (handTools.size() < devices.size()) handTools.resize(devices.size(), tools);
   const haptics::ServoSettings servo = sessionServo(mesh);
   std::unique_ptr<haptics::ServoLoop> loopOwner;
   if (devices.size() == 1) {
-    loopOwner = std::make_unique<haptics::ServoLoop>(*devices[0], bvh, tools, servo);
+    loopOwner = std::make_unique<haptics::ServoLoop>(*devices[0], bvh, handTools[0], servo);
   } else {
-    haptics::ToolSettings right = tools;
-    if (replayed) right.handoverTicks = handovers[1];
-    loopOwner =
-        std::make_unique<haptics::ServoLoop>(*devices[0], *devices[1], bvh, tools, right, servo);
+    loopOwner = std::make_unique<haptics::ServoLoop>(*devices[0], *devices[1], bvh, handTools[0],
+                                                     handTools[1], servo);
   }
   haptics::ServoLoop& loop = *loopOwner;
 

@@ -29,6 +29,7 @@ std::vector<CapturedFrame> captureReplay(const core::MeshBvh& bvh, ToolSettings 
   tools.buildBeside = false;
   // A two-handed session's review follows its left hand.
   const std::vector<ServoSample> left = handSamples(samples, 0);
+  tools = replayTools(std::move(tools), left);
   tools.handoverTicks = handoverTicks(left);
   ServoSettings settings = servo;
   // Drained every tick, so a few slots do; the default's 65 s of samples would be ~13 MB.

@@ -1,6 +1,8 @@
 #include "palpa/haptics/replay_device.h"
 
 #include <algorithm>
+#include <cmath>
+#include <limits>
 
 namespace palpa::haptics {
 namespace {
@@ -12,8 +14,24 @@ Eigen::Vector3d tipOf(const ServoSample& s) {
 }  // namespace
 
 ReplayDevice::ReplayDevice(std::vector<ServoSample> samples, DeviceInfo info)
-    : m_samples(std::move(samples)), m_info(std::move(info)) {
-  for (const ServoSample& s : m_samples) m_recordedGrip = m_recordedGrip || s.grip_mN > 0.0;
+    : m_samples(std::move(samples)),
+      m_info(std::move(info)),
+      m_recordsGrip(recordsGrip(m_samples)) {}
+
+bool recordsGrip(std::span<const ServoSample> samples) noexcept {
+  return std::any_of(samples.begin(), samples.end(), [](const ServoSample& s) {
+    return std::isfinite(s.grip_mN) && s.grip_mN > 0.0;
+  });
+}
+
+ToolSettings replayTools(ToolSettings tools, std::span<const ServoSample> samples) {
+  if (recordsGrip(samples)) return tools;
+  tools.gripForce_mN = std::numeric_limits<double>::infinity();
+  // Off as the tools read them (a threshold of 0): an infinite grip's jaw pressure would
+  // crush at once, and the strain at the grip was never checked.
+  tools.grasp.jaws.crush_kPa = 0.0;
+  tools.grasp.jaws.tearStrain = 0.0;
+  return tools;
 }
 
 std::vector<std::uint64_t> handoverTicks(std::span<const ServoSample> samples) {
@@ -34,11 +52,18 @@ bool ReplayDevice::read(DeviceState& out) noexcept {
   out.pose.orientation =
       Eigen::Quaterniond(s.orientation[0], s.orientation[1], s.orientation[2], s.orientation[3]);
   out.buttons = s.buttons;
-  if (m_recordedGrip) {
+  if (m_recordsGrip) {
     // The jaws as recorded: fully the recorded pinch force, so that slip, crush and tear
     // replay on their ticks.
     out.gripper = 1.0;
     out.grip_mN = s.grip_mN;
+  } else {
+    // The jaws of the recording's time (replayTools): shut with the button, at once, on the
+    // tools' infinite set grip (grip_mN NaN: the tools' own); open, 0 mN, since 0 times that
+    // infinite grip would be NaN.
+    const bool shut = (s.buttons & 1u) != 0;
+    out.gripper = shut ? 1.0 : 0.0;
+    out.grip_mN = shut ? std::numeric_limits<double>::quiet_NaN() : 0.0;
   }
   const double dt = k > 0 ? s.time_s - m_samples[k - 1].time_s : 0.0;
   out.velocity_mmps = dt > 0.0 ? Eigen::Vector3d((tipOf(s) - tipOf(m_samples[k - 1])) / dt)

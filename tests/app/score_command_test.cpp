@@ -59,6 +59,25 @@ long long count(const std::string& db, const std::string& sql) {
   return v.empty() ? -1 : std::stoll(v);
 }
 
+// Runs a statement that changes the database, as an older build's rows would be; false (and
+// the test fails) when SQLite refuses it.
+bool change(const std::string& db, const std::string& sql) {
+  sqlite3* handle = nullptr;
+  char* error = nullptr;
+  const bool ok = sqlite3_open(db.c_str(), &handle) == SQLITE_OK &&
+                  sqlite3_exec(handle, sql.c_str(), nullptr, nullptr, &error) == SQLITE_OK;
+  EXPECT_TRUE(ok) << sql << ": " << (error != nullptr ? error : sqlite3_errmsg(handle));
+  sqlite3_free(error);
+  sqlite3_close(handle);
+  return ok;
+}
+
+// The sphere's top grasped and pulled 60 mm, three times the task: it tears under the jaws.
+const char* const kTearingPull = R"({"start": {"position_mm": [0, 0, 65]},
+    "steps": [{"grasp_at_mm": [0, 0, 46], "approach_s": 0.5},
+    {"move_mm": [0, 0, 60], "over_s": 1.5}, {"hold_s": 0.3}, {"release": true},
+    {"hold_s": 0.5}]})";
+
 TEST_F(ScoreCommand, RecordsEveryTickAndScoresTheSession) {
   const std::string db = path("s.db");
   const Result r = run("score --scenario sphere_retract --trainee alice --db " + db + " --json " +
@@ -186,10 +205,7 @@ TEST_F(ScoreCommand, EveryScenariosCarefulRunScoresTwentyPointsAboveItsRoughOne)
 // crush and tear in the tools); until they set the events it skips.
 TEST_F(ScoreCommand, ARunThatCrushesOrTearsScoresLowerThanACarefulOne) {
   const std::string db = path("d.db");
-  const std::string script = write("tear.json", R"({"start": {"position_mm": [0, 0, 65]},
-    "steps": [{"grasp_at_mm": [0, 0, 46], "approach_s": 0.5},
-    {"move_mm": [0, 0, 60], "over_s": 1.5}, {"hold_s": 0.3}, {"release": true},
-    {"hold_s": 0.5}]})");
+  const std::string script = write("tear.json", kTearingPull);
   const Result careful = run("score --scenario sphere_retract --trainee c --quiet --db " + db +
                              " --json " + path("careful.json"));
   ASSERT_EQ(careful.exitCode, 0) << careful.output;
@@ -232,6 +248,69 @@ TEST_F(ScoreCommand, ARunThatCrushesOrTearsScoresLowerThanACarefulOne) {
       << detail;
   EXPECT_GE(severity, 1.0);
   EXPECT_GT(z, 40.0);  // above the sphere's top at 45 mm, pulled up: where the jaws held
+}
+
+// A session recorded before the jaws (schema < 4: its samples carry no grip) replays as it ran
+// then, when the jaws held with an infinite grip and never slipped, crushed nor tore; a
+// session with its grip replays its tear on the tick it was recorded. The pull is the one that
+// tears the sphere's top (60 mm); its grip cleared as a version 3 session's reads.
+TEST_F(ScoreCommand, ASessionWithoutItsGripReplaysWithTheJawsOfItsTime) {
+  const std::string db = path("old.db");
+  const std::string script = write("tear.json", kTearingPull);
+  ASSERT_EQ(
+      run("score --scenario sphere_retract --trainee t --quiet --script " + script + " --db " + db)
+          .exitCode,
+      0);
+  // The ticks of a session's slips, crushes and tears (tool_events bits 9, 10, 11).
+  auto damageTicks = [&](int session) {
+    return query(db,
+                 "SELECT group_concat(tick) FROM (SELECT tick FROM samples WHERE "
+                 "session_id = " +
+                     std::to_string(session) + " AND (tool_events & 3584) != 0 ORDER BY tick)");
+  };
+  const std::string torn = damageTicks(1);
+  ASSERT_FALSE(torn.empty()) << "the 60 mm pull did not tear";
+  ASSERT_EQ(count(db, "SELECT count(*) FROM events WHERE session_id = 1 AND kind = 'tear'"), 1);
+
+  // With its grip: the same tear on the same tick, the same score.
+  ASSERT_EQ(run("score --replay 1 --trainee t --quiet --db " + db).exitCode, 0);
+  EXPECT_EQ(damageTicks(2), torn);
+  EXPECT_EQ(query(db, "SELECT score FROM sessions WHERE id = 2"),
+            query(db, "SELECT score FROM sessions WHERE id = 1"));
+
+  // Without: the jaws hold through the whole pull and let go when the button does.
+  ASSERT_TRUE(change(db, "UPDATE samples SET grip_mN = NULL WHERE session_id = 1"));
+  const Result old =
+      run("score --replay 1 --trainee t --quiet --db " + db + " --json " + path("old.json"));
+  ASSERT_EQ(old.exitCode, 0) << old.output;
+  EXPECT_EQ(damageTicks(3), "");
+  EXPECT_EQ(count(db,
+                  "SELECT count(*) FROM events WHERE session_id = 3 AND kind IN ('slip', "
+                  "'crush', 'tear')"),
+            0);
+  const json doc = readJson(path("old.json"));
+  EXPECT_EQ(doc["metrics"]["tear_count"]["value"].get<double>(), 0.0);
+  EXPECT_EQ(doc["metrics"]["crush_count"]["value"].get<double>(), 0.0);
+  // One grasp, held until the script lets go (1.8 s after the tear's grasp began), at an
+  // infinite grip (SQLite keeps it as Inf) and 0 mN open, never NaN (NULL).
+  EXPECT_EQ(count(db, "SELECT count(*) FROM events WHERE session_id = 3 AND kind = 'grasp_start'"),
+            1);
+  EXPECT_GT(count(db, "SELECT count(*) FROM samples WHERE session_id = 3 AND tool_state = 2"),
+            1700);
+  EXPECT_EQ(count(db,
+                  "SELECT count(*) FROM samples WHERE session_id = 3 AND tool_state = 2 AND "
+                  "NOT grip_mN > 1e308"),
+            0);
+  EXPECT_EQ(count(db, "SELECT count(*) FROM samples WHERE session_id = 3 AND grip_mN IS NULL"), 0);
+  // Not failed by a tear, so it scores above the torn run; a rescore from its samples and a
+  // replay of the replay (its grip infinite: no grip recorded either) keep that score.
+  const double score = std::stod(query(db, "SELECT score FROM sessions WHERE id = 3"));
+  EXPECT_GT(score, std::stod(query(db, "SELECT score FROM sessions WHERE id = 1")) + 10.0);
+  ASSERT_EQ(run("score --replay 3 --trainee t --quiet --db " + db).exitCode, 0);
+  EXPECT_EQ(damageTicks(4), "");
+  EXPECT_EQ(std::stod(query(db, "SELECT score FROM sessions WHERE id = 4")), score);
+  ASSERT_EQ(run("score --all --db " + db).exitCode, 0);
+  EXPECT_EQ(std::stod(query(db, "SELECT score FROM sessions WHERE id = 3")), score);
 }
 
 TEST_F(ScoreCommand, ASessionThatNeverTouchesTheOrganScoresZero) {

@@ -6,16 +6,16 @@
 
 #include "palpa/haptics/device.h"
 #include "palpa/haptics/servo_sample.h"
+#include "palpa/haptics/tool_machine.h"
 
 namespace palpa::haptics {
 
 // Plays back the stylus of a recorded session, one sample per read(): the pose, buttons, the
-// jaws' grip (when the recording has one: sessions before schema 4 do not, and their replay
-// ramps the tool's own) and the device's clock as recorded, with the velocity the recording
-// implies. Through a servo loop whose tools hand each build over on its recorded tick
-// (ToolSettings::handoverTicks, from handoverTicks below) the same build reproduces the recorded
-// forces exactly, of a live session too. The wrenches it is sent are kept, to compare with the
-// recording.
+// jaws' grip (for a recording without one, the jaws of its time: see replayTools) and the
+// device's clock as recorded, with the velocity the recording implies. Through a servo loop whose
+// tools hand each build over on its recorded tick (ToolSettings::handoverTicks, from handoverTicks
+// below) the same build reproduces the recorded forces exactly, of a live session too. The wrenches
+// it is sent are kept, to compare with the recording.
 class ReplayDevice final : public Device {
  public:
   ReplayDevice(std::vector<ServoSample> samples, DeviceInfo info);
@@ -32,9 +32,23 @@ class ReplayDevice final : public Device {
   std::vector<ServoSample> m_samples;
   DeviceInfo m_info;
   std::size_t m_next = 0;
-  bool m_recordedGrip = false;  // some sample has a grip: the jaws replay it
+  bool m_recordsGrip = false;  // recordsGrip(m_samples): the jaws replay the recorded grip
   core::Wrench m_lastWrench;
 };
+
+// Whether a recording carries its jaws' grip: some sample with a finite, positive grip_mN.
+// Sessions recorded before the jaws (schema < 4) carry none: their grip_mN is NULL, read as
+// NaN (or 0 in a session written without it); a replay of one records an infinite grip.
+bool recordsGrip(std::span<const ServoSample> samples) noexcept;
+
+// The tools to replay a recording with: the one place that decides how its jaws replay. A
+// recording with its grip replays with `tools` as they are, the ReplayDevice giving the
+// recorded grip, so that its slips, crushes and tears happen on their ticks. One without
+// (recordsGrip false) replays with the jaws of its time, which held with an infinite grip and
+// never slipped, crushed or tore, so that its replay and its score stay what they were: an
+// infinite set grip (nothing slips out of it), crush and tear off. The ReplayDevice then
+// closes the jaws at once with the button and opens them to 0 mN.
+ToolSettings replayTools(ToolSettings tools, std::span<const ServoSample> samples);
 
 // The ticks on which a recorded session's builds reached the tools: the indices of its samples
 // with kBuildHandedOver, ascending, for ToolSettings::handoverTicks. Empty for a recording
