@@ -106,6 +106,22 @@ double norm3(const double* v) {
   return std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
 }
 
+// A hand's tool and force arrow where its newest sample has them; with the tool free, its
+// cues (distance, reach, shadow) from the organ at rest, which it returns.
+ui::ToolCues showHand(ui::OrganView& view, const ui::ToolCueFinder& cueFinder,
+                      const core::ServoSample& s, bool haveSample, int hand) {
+  core::Pose tip;
+  tip.position = Eigen::Vector3d(s.position_mm[0], s.position_mm[1], s.position_mm[2]);
+  tip.orientation =
+      Eigen::Quaterniond(s.orientation[0], s.orientation[1], s.orientation[2], s.orientation[3]);
+  const bool free = s.tool == core::ToolState::Free || s.tool == core::ToolState::Relaxing;
+  const ui::ToolCues cues = free ? cueFinder.find(tip.position) : ui::ToolCues{};
+  view.setTool(tip, s.tool == core::ToolState::Grasping || s.tool == core::ToolState::Building,
+               free && haveSample ? &cues : nullptr, hand);
+  view.setForce(tip.position, Eigen::Vector3d(s.force_mN[0], s.force_mN[1], s.force_mN[2]), hand);
+  return cues;
+}
+
 double median(std::vector<double> v) {
   if (v.empty()) return std::numeric_limits<double>::quiet_NaN();
   std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
@@ -241,7 +257,7 @@ int runTrain(const TrainOptions& o) {
   double fps = std::numeric_limits<double>::quiet_NaN();
   double progress = std::numeric_limits<double>::quiet_NaN();
   std::uint64_t lastTick = ~0ull;
-  bool haveSample = false;
+  bool haveSample = false, haveRight = false;
   // The trainee's messages, and how the session ended.
   struct Shown {
     double time_s;
@@ -284,6 +300,11 @@ int runTrain(const TrainOptions& o) {
     // Until the loop has published a sample, the buffer's slot is no sample at all.
     haveSample = loop.latestSample().take() || haveSample;
     const core::ServoSample& s = loop.latestSample().front();
+    // The right hand, in a two-handed session: its tool and force arrow too.
+    const bool twoHands = loop.handCount() > 1;
+    if (twoHands) haveRight = loop.latestSample(1).take() || haveRight;
+    const core::ServoSample& right = loop.latestSample(1).front();
+    if (haveRight) showHand(view, cueFinder, right, true, 1);
     // A missed grasp's tick, where this thread sees every tick.
     std::optional<core::ServoSample> missed;
     if (!record) {
@@ -295,15 +316,8 @@ int runTrain(const TrainOptions& o) {
         }
       }
     }
-    core::Pose tip;
-    tip.position = Eigen::Vector3d(s.position_mm[0], s.position_mm[1], s.position_mm[2]);
-    tip.orientation =
-        Eigen::Quaterniond(s.orientation[0], s.orientation[1], s.orientation[2], s.orientation[3]);
     const bool free = s.tool == core::ToolState::Free || s.tool == core::ToolState::Relaxing;
-    const ui::ToolCues cues = free ? cueFinder.find(tip.position) : ui::ToolCues{};
-    view.setTool(tip, s.tool == core::ToolState::Grasping || s.tool == core::ToolState::Building,
-                 free && haveSample ? &cues : nullptr);
-    view.setForce(tip.position, Eigen::Vector3d(s.force_mN[0], s.force_mN[1], s.force_mN[2]));
+    const ui::ToolCues cues = showHand(view, cueFinder, s, haveSample, 0);
     const Clock::time_point now = Clock::now();
     // A grasp the button asked for but the tool did not take: the tip was too far. Seen in
     // the ring's samples when nobody records, else as the button's press in this frame's
@@ -379,6 +393,12 @@ int runTrain(const TrainOptions& o) {
     hud.progress = progress;
     hud.scenario = scenario ? scenario->name : "";
     hud.tool = core::toolStateName(s.tool);
+    if (haveRight) {
+      hud.right.force_N = 1e-3 * norm3(right.force_mN);
+      hud.right.tissueForce_N = 1e-3 * norm3(right.simForce_mN);
+      hud.right.torque_Nmm = 1e-3 * norm3(right.torque_mNmm);
+      hud.right.tool = core::toolStateName(right.tool);
+    }
     if (!mice.empty()) hud.notice = ui::kTrainerControls;
     view.setHud(hud);
     const double elapsed = std::chrono::duration<double>(now - began).count();
@@ -486,6 +506,10 @@ int runTrain(const TrainOptions& o) {
   nlohmann::json shown = nlohmann::json::array();
   for (const Shown& m : messages) shown.push_back({{"time_s", m.time_s}, {"text", m.text}});
   result["messages"] = shown;
+  // The tools the last frame drew, each hand's tip as its actors place it.
+  nlohmann::json drawn = nlohmann::json::array();
+  for (const Eigen::Vector3d& p : view.toolTips()) drawn.push_back({p.x(), p.y(), p.z()});
+  result["tools_drawn"] = drawn;
   if (record) result["score_card"] = card;
   // Everything is written before the card waits: nothing depends on how it is closed.
   if (!o.jsonPath.empty()) writeJsonFile(o.jsonPath, result);

@@ -306,11 +306,10 @@ void ServoLoop::tick() noexcept {
     sample.period_us = static_cast<float>(period_us);
   }
   m_busy.add(samples[0].busy_us);
-  // A plain copy into the producer's own slot and an index swap: no allocation, no wait. The
-  // HUD's newest sample is the left hand's.
-  m_latestSample.back() = samples[0];
-  m_latestSample.publish();
   for (int h = 0; h < m_handCount; ++h) {
+    // A plain copy into the producer's own slot and an index swap: no allocation, no wait.
+    m_latestSample[h].back() = samples[h];
+    m_latestSample[h].publish();
     m_samples.push(samples[h]);
     m_damage.record(samples[h]);
   }

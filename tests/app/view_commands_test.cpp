@@ -106,6 +106,45 @@ TEST_F(ViewCommands, TrainWindowRendersAScriptedGraspAndRecordsIt) {
   EXPECT_EQ(review.exitCode, 0) << review.output;
 }
 
+// A two-handed script draws both hands' tools where the script left them: the left grasps the
+// sphere's top left of centre and lifts it, the right grasps right of centre and pulls out.
+TEST_F(ViewCommands, TrainDrawsBothHandsOfATwoHandedScript) {
+  const std::string script = write("two.json", R"({
+    "left": {"start": {"position_mm": [-15, 0, 65]}, "steps": [
+      {"grasp_at_mm": [-15, 0, 43], "approach_s": 0.3}, {"move_mm": [0, 0, 8], "over_s": 0.5},
+      {"hold_s": 0.3}]},
+    "right": {"start": {"position_mm": [15, 0, 65]}, "steps": [{"hold_s": 0.2},
+      {"grasp_at_mm": [15, 0, 43], "approach_s": 0.3}, {"move_mm": [4, 0, 4], "over_s": 0.5},
+      {"hold_s": 0.1}]}})");
+  const Result r = run("train --device script --organ sphere --script " + script +
+                       " --offscreen --size 320x256 --fps 0 --snapshot " + path("two.png") +
+                       " --json " + path("two.json"));
+  ASSERT_EQ(r.exitCode, 0) << r.output;
+  const nlohmann::json j = readJson(path("two.json"));
+  const nlohmann::json& drawn = j["tools_drawn"];
+  ASSERT_EQ(drawn.size(), 2u) << j.dump();
+  const double expected[2][3] = {{-15, 0, 51}, {19, 0, 47}};
+  for (int hand = 0; hand < 2; ++hand) {
+    for (int c = 0; c < 3; ++c) {
+      EXPECT_NEAR(drawn[hand][c].get<double>(), expected[hand][c], 1e-6) << hand << " " << c;
+    }
+  }
+  const Png png = readPng(path("two.png"));
+  EXPECT_EQ(png.width, 320);
+  // The right hand's brass shaft shows: green 0.81 and blue 0.44 of red, where the flesh's
+  // green is under 0.7 of its red even in a highlight, the left's steel has blue above red and
+  // the grasping tips' orange has blue under 0.3 of red.
+  int brass = 0;
+  for (int i = 0; i < png.width * png.height; ++i) {
+    const double red = png.rgb[3 * i], green = png.rgb[3 * i + 1], blue = png.rgb[3 * i + 2];
+    if (red > 100 && green > 0.72 * red && green < 0.87 * red && blue > 0.3 * red &&
+        blue < 0.55 * red) {
+      ++brass;
+    }
+  }
+  EXPECT_GT(brass, 20);
+}
+
 TEST_F(ViewCommands, AMissedGraspShowsHowFarTheTipWas) {
   // The tip comes down over the sphere's top (r 45) but stops 13 mm short, and grasps there;
   // then, beside it, a run that only hovers there.

@@ -366,6 +366,88 @@ TEST(LatticeScene, OverlayDrawsTheLatticeAndToggles) {
   EXPECT_LE(overlay.edges.size(), 12u * s.grasp.lattice().cellCount());
 }
 
+// Whether a pixel within r of `at` (rounded) passes `test`: a shaft 2-3 pixels wide need not
+// sit exactly on its projected axis.
+template <class Test>
+bool anyNear(const Image& image, const Eigen::Vector2d& at, int r, Test test) {
+  const int cx = static_cast<int>(std::lround(at.x())), cy = static_cast<int>(std::lround(at.y()));
+  for (int y = cy - r; y <= cy + r; ++y) {
+    for (int x = cx - r; x <= cx + r; ++x) {
+      if (x >= 0 && x < image.width && y >= 0 && y < image.height && test(image, x, y)) return true;
+    }
+  }
+  return false;
+}
+
+TEST(OrganView, DrawsBothHandsToolsAndForceArrowsEachInItsOwnColours) {
+  OrganView view(smallView());
+  const core::TriangleMesh mesh = sphere();
+  LatticeScene scene(view, mesh);
+  view.fitCamera();
+  // Either side of the sphere (r 45), in the background, each pushed 2 N down (a 20 mm arrow).
+  core::Pose left, right;
+  left.position = Eigen::Vector3d(-62.0, 0.0, -15.0);
+  right.position = Eigen::Vector3d(62.0, 0.0, -15.0);
+  const Eigen::Vector3d down(0.0, 0.0, -2000.0);
+  view.setTool(left, false);
+  view.setForce(left.position, down);
+  const Image one = grab(view);
+  ASSERT_EQ(view.toolTips().size(), 1u);
+  view.setTool(right, false, nullptr, 1);
+  view.setForce(right.position, down, 1);
+  const Image two = grab(view);
+  const std::vector<Eigen::Vector3d> tips = view.toolTips();
+  ASSERT_EQ(tips.size(), 2u);
+  EXPECT_EQ(tips[0], left.position);
+  EXPECT_EQ(tips[1], right.position);
+
+  const Eigen::Vector3d up(0.0, 0.0, 25.0), below(0.0, 0.0, -10.0);
+  auto lit = [](const Image& im, int x, int y) { return im.at(x, y, 0) > 110; };
+  auto brass = [](const Image& im, int x, int y) {
+    return im.at(x, y, 0) > 110 && im.at(x, y, 0) > im.at(x, y, 2) + 40;
+  };
+  auto steel = [](const Image& im, int x, int y) {
+    return im.at(x, y, 0) > 110 && std::abs(im.at(x, y, 0) - im.at(x, y, 2)) < 30;
+  };
+  auto magenta = [](const Image& im, int x, int y) {
+    return im.at(x, y, 0) > im.at(x, y, 1) + 60 && im.at(x, y, 2) > im.at(x, y, 1) + 60;
+  };
+  auto green = [](const Image& im, int x, int y) {
+    return im.at(x, y, 1) > im.at(x, y, 0) + 60 && im.at(x, y, 1) > im.at(x, y, 2) + 60;
+  };
+  // The right hand's brass shaft and magenta arrow, only once it is set.
+  EXPECT_FALSE(anyNear(one, project(view, right.position + up), 3, lit));
+  EXPECT_TRUE(anyNear(two, project(view, right.position + up), 2, brass));
+  EXPECT_FALSE(anyNear(one, project(view, right.position + below), 3, magenta));
+  EXPECT_TRUE(anyNear(two, project(view, right.position + below), 2, magenta));
+  // The left's steel shaft and green arrow, in both.
+  for (const Image* image : {&one, &two}) {
+    EXPECT_TRUE(anyNear(*image, project(view, left.position + up), 2, steel));
+    EXPECT_TRUE(anyNear(*image, project(view, left.position + below), 2, green));
+    EXPECT_FALSE(anyNear(*image, project(view, left.position + up), 2, brass));
+  }
+}
+
+TEST(OrganView, HudNamesBothHandsWithTheirForces) {
+  HudState hud;
+  hud.force_N = 1.234;
+  hud.torque_Nmm = 12.5;
+  hud.tool = "grasping";
+  hud.right.force_N = 0.5;
+  hud.right.torque_Nmm = 3.0;
+  hud.right.tool = "free";
+  const std::string text = hudText(hud);
+  EXPECT_NE(text.find("left  force   1.23 N  torque    12.5 N*mm  grasping\n"), std::string::npos)
+      << text;
+  EXPECT_NE(text.find("right force   0.50 N  torque     3.0 N*mm  free"), std::string::npos)
+      << text;
+  EXPECT_EQ(text.find("tool grasping"), std::string::npos) << text;  // on its hand's line
+  // One hand: as before, unnamed.
+  hud.right = HandReadout{};
+  EXPECT_EQ(hudText(hud).find("left"), std::string::npos);
+  EXPECT_NE(hudText(hud).find("tool grasping"), std::string::npos);
+}
+
 TEST(OrganView, SaveImageWritesAPngAndNamesABadPath) {
   OrganView view(smallView());
   const core::TriangleMesh mesh = sphere();

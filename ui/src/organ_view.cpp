@@ -41,6 +41,10 @@ namespace {
 constexpr double kArrow_mmPerN = 10.0;
 constexpr double kTipRadius_mm = 2.5;
 constexpr double kFlesh[3] = {0.78, 0.36, 0.32};
+// Each hand's shaft and force arrow, the left's steel and green, the right's brass and
+// magenta, so that which hand is which shows at a glance; the tip's colour is its state's.
+constexpr double kShaft[kMaxToolHands][3] = {{0.75, 0.78, 0.82}, {0.86, 0.70, 0.38}};
+constexpr double kArrow[kMaxToolHands][3] = {{0.3, 1.0, 0.35}, {1.0, 0.4, 0.9}};
 // The shadow: a disc of the tip's size spreading with the tip's height h, r = r_tip + 0.05 h,
 // and fading from near black to a darker flesh by 60 mm up, as a soft light's would.
 constexpr double kShadowSpread = 0.05;
@@ -120,8 +124,18 @@ std::string hudText(const HudState& hud) {
                   hud.inReach ? "  in reach: grasp" : "");
     text += line;
   }
-  std::snprintf(line, sizeof line, "force  %6.2f N    torque %7.1f N*mm\n", hud.force_N,
-                hud.torque_Nmm);
+  const bool twoHands = std::isfinite(hud.right.force_N);
+  if (twoHands) {
+    // Both hands named, each with its force and its tool's state.
+    std::snprintf(line, sizeof line, "left  force %6.2f N  torque %7.1f N*mm  %s\n", hud.force_N,
+                  hud.torque_Nmm, hud.tool.c_str());
+    text += line;
+    std::snprintf(line, sizeof line, "right force %6.2f N  torque %7.1f N*mm  %s\n",
+                  hud.right.force_N, hud.right.torque_Nmm, hud.right.tool.c_str());
+  } else {
+    std::snprintf(line, sizeof line, "force  %6.2f N    torque %7.1f N*mm\n", hud.force_N,
+                  hud.torque_Nmm);
+  }
   text += line;
   if (std::isfinite(hud.hapticRate_Hz) || std::isfinite(hud.fps)) {
     std::snprintf(line, sizeof line, "haptic %6.0f Hz   view %5.0f fps\n", hud.hapticRate_Hz,
@@ -140,7 +154,7 @@ std::string hudText(const HudState& hud) {
     }
     text += "\n";
   }
-  if (!hud.tool.empty()) text += "tool " + hud.tool + "\n";
+  if (!hud.tool.empty() && !twoHands) text += "tool " + hud.tool + "\n";
   if (!hud.notice.empty()) text += hud.notice + "\n";
   if (!text.empty()) text.pop_back();
   return text;
@@ -169,16 +183,19 @@ struct OrganView::Impl {
   vtkNew<vtkActor> operationActor;
   std::vector<int> fixedIds;
   int operationNode = -1;
-  // The tool and the force.
-  vtkNew<vtkActor> tip;
-  vtkNew<vtkActor> shaft;
-  vtkNew<vtkMatrix4x4> toolMatrix;
-  vtkNew<vtkActor> arrow;
-  vtkNew<vtkMatrix4x4> arrowMatrix;
+  // Each hand's tool, its force and its shadow on the organ: a core and, under it, a wider
+  // lighter penumbra.
+  struct Tool {
+    vtkNew<vtkActor> tip;
+    vtkNew<vtkActor> shaft;
+    vtkNew<vtkMatrix4x4> toolMatrix;
+    vtkNew<vtkActor> arrow;
+    vtkNew<vtkMatrix4x4> arrowMatrix;
+    vtkNew<vtkActor> shadow, penumbra;
+    vtkNew<vtkMatrix4x4> shadowMatrix, penumbraMatrix;
+  };
+  Tool tools[kMaxToolHands];
   vtkNew<vtkTextActor> hud;
-  // The tool's shadow on the organ: a core and, under it, a wider lighter penumbra.
-  vtkNew<vtkActor> shadow, penumbra;
-  vtkNew<vtkMatrix4x4> shadowMatrix, penumbraMatrix;
   vtkNew<vtkTextActor> message, card;
   vtkNew<vtkActor> tray;
   vtkNew<vtkPoints> trayPoints;
@@ -256,14 +273,13 @@ OrganView::OrganView(const ViewOptions& options)
     v.overlay->AddActor(a);
   }
 
-  // The tool: a ball at the tip and a shaft along the stylus' +z.
+  // Each tool: a ball at the tip and a shaft along the stylus' +z; hidden until it is set.
   vtkNew<vtkSphereSource> ball;
   ball->SetRadius(kTipRadius_mm);
   ball->SetThetaResolution(20);
   ball->SetPhiResolution(14);
   vtkNew<vtkPolyDataMapper> ballMapper;
   ballMapper->SetInputConnection(ball->GetOutputPort());
-  v.tip->SetMapper(ballMapper);
   vtkNew<vtkCylinderSource> rod;
   rod->SetRadius(1.2);
   rod->SetHeight(50.0);
@@ -271,44 +287,46 @@ OrganView::OrganView(const ViewOptions& options)
   rod->SetCenter(0.0, 27.5, 0.0);  // along +y from the ball; turned onto +z below
   vtkNew<vtkPolyDataMapper> rodMapper;
   rodMapper->SetInputConnection(rod->GetOutputPort());
-  v.shaft->SetMapper(rodMapper);
-  v.shaft->GetProperty()->SetColor(0.75, 0.78, 0.82);
-  v.shaft->GetProperty()->SetSpecular(0.6);
-  v.tip->SetUserMatrix(v.toolMatrix);
-  v.shaft->SetUserMatrix(v.toolMatrix);
-  v.shaft->SetOrientation(90.0, 0.0, 0.0);  // +y onto +z
-  v.renderer->AddActor(v.tip);
-  v.renderer->AddActor(v.shaft);
-  setTool(core::Pose{}, false);
-  v.tip->VisibilityOff();
-  v.shaft->VisibilityOff();
-
   vtkNew<vtkArrowSource> arrowSource;
   arrowSource->SetTipResolution(16);
   arrowSource->SetShaftResolution(16);
   vtkNew<vtkPolyDataMapper> arrowMapper;
   arrowMapper->SetInputConnection(arrowSource->GetOutputPort());
-  v.arrow->SetMapper(arrowMapper);
-  v.arrow->SetUserMatrix(v.arrowMatrix);
-  v.arrow->GetProperty()->SetColor(0.3, 1.0, 0.35);
-  v.arrow->VisibilityOff();
-  v.overlay->AddActor(v.arrow);  // over the organ: the force on the hand points into it
-
   vtkNew<vtkRegularPolygonSource> disc;
   disc->SetNumberOfSides(32);
   disc->SetRadius(1.0);
   disc->GeneratePolylineOff();
   vtkNew<vtkPolyDataMapper> discMapper;
   discMapper->SetInputConnection(disc->GetOutputPort());
-  // Lit as the flesh is, but darker: a shadow darkens whatever light the surface gets.
-  for (vtkActor* a : {v.shadow.Get(), v.penumbra.Get()}) {
-    a->SetMapper(discMapper);
-    a->GetProperty()->SetSpecular(0.0);
-    a->VisibilityOff();
-    v.renderer->AddActor(a);
+  for (int hand = 0; hand < kMaxToolHands; ++hand) {
+    Impl::Tool& t = v.tools[hand];
+    t.tip->SetMapper(ballMapper);
+    t.shaft->SetMapper(rodMapper);
+    t.shaft->GetProperty()->SetColor(kShaft[hand][0], kShaft[hand][1], kShaft[hand][2]);
+    t.shaft->GetProperty()->SetSpecular(0.6);
+    t.tip->SetUserMatrix(t.toolMatrix);
+    t.shaft->SetUserMatrix(t.toolMatrix);
+    t.shaft->SetOrientation(90.0, 0.0, 0.0);  // +y onto +z
+    v.renderer->AddActor(t.tip);
+    v.renderer->AddActor(t.shaft);
+    t.arrow->SetMapper(arrowMapper);
+    t.arrow->SetUserMatrix(t.arrowMatrix);
+    t.arrow->GetProperty()->SetColor(kArrow[hand][0], kArrow[hand][1], kArrow[hand][2]);
+    t.arrow->VisibilityOff();
+    v.overlay->AddActor(t.arrow);  // over the organ: the force on the hand points into it
+    // Lit as the flesh is, but darker: a shadow darkens whatever light the surface gets.
+    for (vtkActor* a : {t.shadow.Get(), t.penumbra.Get()}) {
+      a->SetMapper(discMapper);
+      a->GetProperty()->SetSpecular(0.0);
+      a->VisibilityOff();
+      v.renderer->AddActor(a);
+    }
+    t.shadow->SetUserMatrix(t.shadowMatrix);
+    t.penumbra->SetUserMatrix(t.penumbraMatrix);
+    setTool(core::Pose{}, false, nullptr, hand);
+    t.tip->VisibilityOff();
+    t.shaft->VisibilityOff();
   }
-  v.shadow->SetUserMatrix(v.shadowMatrix);
-  v.penumbra->SetUserMatrix(v.penumbraMatrix);
 
   vtkNew<vtkPolyData> trayQuad;
   vtkNew<vtkCellArray> trayCell;
@@ -517,8 +535,8 @@ void OrganView::showLattice(bool shown) {
   v.operationActor->SetVisibility(visible && v.operationNode >= 0 ? 1 : 0);
 }
 
-void OrganView::setTool(const core::Pose& tip, bool closed, const ToolCues* cues) {
-  Impl& v = *m_impl;
+void OrganView::setTool(const core::Pose& tip, bool closed, const ToolCues* cues, int hand) {
+  Impl::Tool& v = m_impl->tools[std::clamp(hand, 0, kMaxToolHands - 1)];
   setMatrix(v.toolMatrix, tip.orientation.normalized().toRotationMatrix(), tip.position);
   v.tip->SetVisibility(1);
   v.shaft->SetVisibility(1);
@@ -599,8 +617,19 @@ void OrganView::setScoreCard(const std::string& text) {
   v.card->GetTextProperty()->SetFontSize(std::max(6, std::min(base, static_cast<int>(fits))));
 }
 
-void OrganView::setForce(const Eigen::Vector3d& at_mm, const Eigen::Vector3d& force_mN) {
-  Impl& v = *m_impl;
+std::vector<Eigen::Vector3d> OrganView::toolTips() const {
+  std::vector<Eigen::Vector3d> tips;
+  for (const Impl::Tool& t : m_impl->tools) {
+    if (t.tip->GetVisibility() == 0 || t.shaft->GetVisibility() == 0) continue;
+    // Where the actors are drawn: their matrix's translation.
+    const vtkMatrix4x4* m = t.toolMatrix;
+    tips.emplace_back(m->GetElement(0, 3), m->GetElement(1, 3), m->GetElement(2, 3));
+  }
+  return tips;
+}
+
+void OrganView::setForce(const Eigen::Vector3d& at_mm, const Eigen::Vector3d& force_mN, int hand) {
+  Impl::Tool& v = m_impl->tools[std::clamp(hand, 0, kMaxToolHands - 1)];
   const double length_mm = kArrow_mmPerN * 1e-3 * force_mN.norm();
   if (!(length_mm > 0.1) || !at_mm.allFinite()) {
     v.arrow->VisibilityOff();
@@ -624,8 +653,13 @@ void OrganView::setHud(const HudState& hud) {
   HudState shown = hud;
   if (shown.notice.empty()) shown.notice = m_notice;
   m_impl->hud->SetInput(hudText(shown).c_str());
-  m_impl->forceBar->set(std::isfinite(hud.tissueForce_N) ? hud.tissueForce_N : hud.force_N,
-                        hud.safeForce_N);
+  // With two hands the bar shows the harder-pressed one: either may pass the safe force.
+  double force_N = std::isfinite(hud.tissueForce_N) ? hud.tissueForce_N : hud.force_N;
+  if (std::isfinite(hud.right.force_N)) {
+    force_N = std::max(force_N, std::isfinite(hud.right.tissueForce_N) ? hud.right.tissueForce_N
+                                                                       : hud.right.force_N);
+  }
+  m_impl->forceBar->set(force_N, hud.safeForce_N);
 }
 
 void OrganView::fitCamera() {

@@ -84,9 +84,12 @@ class ServoLoop {
   core::SpscRing<ServoSample>& samples() noexcept { return m_samples; }
   // The render side's lattice state; slots hold the largest lattice the settings can build.
   core::TripleBuffer<core::LatticeSnapshot>& lattice() noexcept { return m_lattice; }
-  // The render side's newest sample (for a HUD): take(), then front(). Every tick publishes the
-  // sample it pushes into the ring, whether or not the ring had room for it.
-  core::TripleBuffer<core::ServoSample>& latestSample() noexcept { return m_latestSample; }
+  // The render side's newest sample of a hand (for its tool, force arrow and HUD): take(), then
+  // front(). Every tick publishes each hand's sample it pushes into the ring, whether or not
+  // the ring had room for it; a hand the loop does not have publishes none.
+  core::TripleBuffer<core::ServoSample>& latestSample(int hand = 0) noexcept {
+    return m_latestSample[hand];
+  }
   // Any thread: every crush and tear so far (the bruises), none missed between frames.
   const DamageLog& damage() const noexcept { return m_damage; }
   // Render side: the lattice and marked triangles of the newest grasp (takes a lock).
@@ -142,7 +145,7 @@ class ServoLoop {
   int m_handCount = 1;
   core::SpscRing<ServoSample> m_samples;
   core::TripleBuffer<core::LatticeSnapshot> m_lattice;
-  core::TripleBuffer<core::ServoSample> m_latestSample;
+  core::TripleBuffer<core::ServoSample> m_latestSample[kMaxHands];
   DamageLog m_damage;
   PeriodStats m_period;
   PeriodStats m_busy;

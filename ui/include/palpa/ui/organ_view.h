@@ -49,7 +49,19 @@ LatticeOverlay makeLatticeOverlay(const core::Lattice& lattice);
 // carries as it moves, so that its motion shows (RGB in [0, 1]).
 Eigen::Vector3d fleshColour(const Eigen::Vector3d& p);
 
-// What the HUD prints. NaN hides a field (no scenario, no rate yet).
+// The tools the view draws: the left hand's, and the right's in a two-handed session.
+inline constexpr int kMaxToolHands = 2;
+
+// A second hand's readout in the HUD (a two-handed session's right hand).
+struct HandReadout {
+  double force_N = std::numeric_limits<double>::quiet_NaN();  // on the hand; NaN: no such hand
+  double tissueForce_N = std::numeric_limits<double>::quiet_NaN();  // before safety
+  double torque_Nmm = 0.0;
+  std::string tool;  // its tool's state
+};
+
+// What the HUD prints. NaN hides a field (no scenario, no rate yet). With a right hand (its
+// force finite) the force lines name both hands, each with its tool's state.
 struct HudState {
   std::string instruction;                                        // the task in one line
   double timeLeft_s = std::numeric_limits<double>::quiet_NaN();   // of the time limit; < 0: over
@@ -66,8 +78,9 @@ struct HudState {
   double time_s = std::numeric_limits<double>::quiet_NaN();
   double progress = std::numeric_limits<double>::quiet_NaN();  // 0..1 of the scenario's task
   std::string scenario;
-  std::string tool;    // the tool's state: free, grasping, ...
+  std::string tool;    // the tool's state: free, grasping, ... (the left's, with two hands)
   std::string notice;  // one line, e.g. the stereo fallback
+  HandReadout right;   // the right hand's, in a two-handed session
 };
 std::string hudText(const HudState& hud);
 
@@ -99,10 +112,13 @@ class OrganView {
   void moveLattice(const Eigen::Matrix3Xd& nodes, int count);
   void showLattice(bool shown);
   bool latticeShown() const noexcept { return m_latticeShown; }
-  // The tool at `tip`, its jaws closed or not. With cues (the tool free), the tip turns green
-  // within the capture distance and its shadow falls on the organ, darker and tighter the
-  // closer the tip; without, no shadow.
-  void setTool(const core::Pose& tip, bool closed, const ToolCues* cues = nullptr);
+  // A hand's tool (0 the left, a one-handed session's only; 1 the right, in its own shaft
+  // colour) at `tip`, its jaws closed or not; a hand's tool is drawn once it is set. With cues
+  // (the tool free), the tip turns green within the capture distance and its shadow falls on
+  // the organ, darker and tighter the closer the tip; without, no shadow.
+  void setTool(const core::Pose& tip, bool closed, const ToolCues* cues = nullptr, int hand = 0);
+  // The tips of the tools drawn, the left's first, as their actors place them [mm].
+  std::vector<Eigen::Vector3d> toolTips() const;
   // The scenario's task (null: none) and the share of it done, 0..1 (NaN: none yet).
   void setTask(const TaskMarker* task);
   void setTaskProgress(double progress);
@@ -113,8 +129,8 @@ class OrganView {
   void setSupport(double z_mm);
   // The end-of-session score card in the middle of the view (empty text: none).
   void setScoreCard(const std::string& text);
-  // The force on the hand [mN], drawn at the tool tip, 10 mm per N.
-  void setForce(const Eigen::Vector3d& at_mm, const Eigen::Vector3d& force_mN);
+  // The force on a hand [mN], drawn at its tool's tip, 10 mm per N, in its hand's colour.
+  void setForce(const Eigen::Vector3d& at_mm, const Eigen::Vector3d& force_mN, int hand = 0);
   void setHud(const HudState& hud);
   // Frames the organ at rest from the front-right, above, with +z up.
   void fitCamera();
