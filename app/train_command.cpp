@@ -175,13 +175,25 @@ int runTrain(const TrainOptions& o) {
       mice.push_back(m.get());
       devices.push_back(std::move(m));
     }
-  } else if (o.device == "phantom") {
+  } else if (o.device == "phantom" || o.device == "phantom,phantom") {
+    const bool two = o.device == "phantom,phantom";
 #ifdef PALPA_HAVE_OPENHAPTICS
+    if (two) {
+      // HD's scheduler is one per process and an OpenHapticsDevice owns it (its callback
+      // makes its own device current), so two of them would each start it: both PHANToMs need
+      // one callback that reads and sends both, which this build does not have yet.
+      std::fprintf(stderr,
+                   "palpa train: --device phantom,phantom needs both PHANToMs in one HD "
+                   "scheduler callback, which this build does not have yet: use --device "
+                   "phantom, or mouse,mouse for two hands\n");
+      return 2;
+    }
     devices.push_back(std::make_unique<haptics::OpenHapticsDevice>());
 #else
     std::fprintf(stderr,
                  "palpa train: this build has no OpenHaptics (the HD SDK was not found when it "
-                 "was built): use --device mouse\n");
+                 "was built): use --device %s\n",
+                 two ? "mouse,mouse" : "mouse");
     return 2;
 #endif
   } else {
@@ -532,8 +544,8 @@ Action addTrainCommand(CLI::App& app) {
   cmd->add_option("--device", o->device,
                   "mouse, phantom (OpenHaptics), or script (plays --script or the scenario's, "
                   "one- or two-handed); two hands: mouse,mouse (Tab switches the hand the "
-                  "pointer drives)")
-      ->check(CLI::IsMember({"mouse", "phantom", "script", "mouse,mouse"}))
+                  "pointer drives) or phantom,phantom")
+      ->check(CLI::IsMember({"mouse", "phantom", "script", "mouse,mouse", "phantom,phantom"}))
       ->default_str("mouse");
   cmd->add_option("--script", o->script, "JSON keyframes for --device script");
   cmd->add_option("--trainee", o->trainee, "record the session for this trainee");

@@ -465,6 +465,14 @@ TEST_F(ViewCommands, BadInputGetsAClearErrorAndExitCode) {
   r = run("train --device script --size 64x64 --trainee only");
   EXPECT_EQ(r.exitCode, 2);
   EXPECT_NE(r.output.find("--trainee and --scenario together"), std::string::npos) << r.output;
+  // Two PHANToMs: accepted, and refused as one is by a build without OpenHaptics (or, with
+  // it, for want of one scheduler callback for both).
+  r = run("train --device phantom,phantom --offscreen --seconds 1 --size 64x64");
+  EXPECT_EQ(r.exitCode, 2) << r.output;
+  EXPECT_TRUE(r.output.find("this build has no OpenHaptics") != std::string::npos ||
+              r.output.find("one HD scheduler callback") != std::string::npos)
+      << r.output;
+  EXPECT_EQ(r.output.find("not in"), std::string::npos) << r.output;  // CLI11's refusal
 }
 
 }  // namespace
