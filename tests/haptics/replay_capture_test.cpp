@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <cstdint>
+#include <limits>
 #include <vector>
 
 #include "palpa/core/procedural_shapes.h"
@@ -159,6 +160,46 @@ TEST(ReplayCapture, HandsEachLatticeOverOnItsRecordedTick) {
   ASSERT_NE(frames[1].model, nullptr);
   EXPECT_EQ(frames[1].model->id, rec.samples[press + 3].graspId);
   EXPECT_GT(vec(rec.samples[rec.lastHeld].force_mN).norm(), 100.0);
+}
+
+// A recording without its grip (made before the jaws) reviews as it ran: the jaws of its
+// time held through a pull that tears under today's. With its grip the review's frame on the
+// tear's tick shows the tear, and the lattice let go on the next.
+TEST(ReplayCapture, ARecordingWithoutItsGripReviewsWithTheJawsOfItsTime) {
+  SphereScene scene;
+  ToolSettings tools = inlineTools();
+  core::applyModel(core::GraspModel::Tissue, core::kTissuePoissonRatio, tools.grasp);
+  tools.grasp.support = {true, -40.0};
+  tools.grasp.jaws.tearStrain = 0.05;  // reached within a few mm of the 10 mm pull
+  const Recording rec = makeRecording(scene.bvh, tools);
+  std::uint64_t torn = 0, released = 0;
+  for (std::size_t k = rec.graspStart; k < rec.samples.size(); ++k) {
+    if (torn == 0 && (rec.samples[k].toolEvents & kTorn) != 0) torn = k;
+    if (released == 0 && (rec.samples[k].buttons & 1u) == 0) released = k;
+  }
+  ASSERT_GT(torn, rec.graspStart);
+  ASSERT_GT(released, torn + 100);  // the button held on after the tear
+  EXPECT_NEAR(rec.samples[torn - 1].grip_mN, 6800.0, 1e-9);
+
+  const std::vector<std::uint64_t> ticks{torn, torn + 1, released - 1};
+  const std::vector<CapturedFrame> withGrip =
+      captureReplay(scene.bvh, tools, ServoSettings{}, rec.samples, phantomPremium15_6Dof(), ticks);
+  ASSERT_EQ(withGrip.size(), 3u);
+  EXPECT_EQ(withGrip[0].sample.toolEvents & kTorn, kTorn);
+  EXPECT_EQ(withGrip[1].sample.tool, ToolState::Relaxing);
+
+  std::vector<ServoSample> old = rec.samples;
+  for (ServoSample& s : old) s.grip_mN = std::numeric_limits<double>::quiet_NaN();
+  const std::vector<CapturedFrame> frames =
+      captureReplay(scene.bvh, tools, ServoSettings{}, old, phantomPremium15_6Dof(), ticks);
+  ASSERT_EQ(frames.size(), 3u);
+  for (const CapturedFrame& f : frames) {
+    EXPECT_EQ(f.sample.toolEvents & (kSlipped | kCrushed | kTorn), 0u) << "tick " << f.tick;
+    EXPECT_EQ(f.sample.tool, ToolState::Grasping) << "tick " << f.tick;
+    EXPECT_EQ(f.sample.grip_mN, std::numeric_limits<double>::infinity()) << "tick " << f.tick;
+    EXPECT_EQ(f.lattice.graspId, rec.samples[rec.graspStart].graspId) << "tick " << f.tick;
+    EXPECT_GT(f.sample.maxStrain, 0.05) << "tick " << f.tick;  // past today's tear, held
+  }
 }
 
 TEST(ReplayCapture, NoTicksGiveNoFrames) {
