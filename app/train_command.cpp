@@ -102,6 +102,22 @@ double norm3(const double* v) {
   return std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
 }
 
+// A hand's tool and force arrow where its newest sample has them; with the tool free, its
+// cues (distance, reach, shadow) from the organ at rest, which it returns.
+ui::ToolCues showHand(ui::OrganView& view, const ui::ToolCueFinder& cueFinder,
+                      const core::ServoSample& s, bool haveSample, int hand) {
+  core::Pose tip;
+  tip.position = Eigen::Vector3d(s.position_mm[0], s.position_mm[1], s.position_mm[2]);
+  tip.orientation =
+      Eigen::Quaterniond(s.orientation[0], s.orientation[1], s.orientation[2], s.orientation[3]);
+  const bool free = s.tool == core::ToolState::Free || s.tool == core::ToolState::Relaxing;
+  const ui::ToolCues cues = free ? cueFinder.find(tip.position) : ui::ToolCues{};
+  view.setTool(tip, s.tool == core::ToolState::Grasping || s.tool == core::ToolState::Building,
+               free && haveSample ? &cues : nullptr, hand);
+  view.setForce(tip.position, Eigen::Vector3d(s.force_mN[0], s.force_mN[1], s.force_mN[2]), hand);
+  return cues;
+}
+
 double median(std::vector<double> v) {
   if (v.empty()) return std::numeric_limits<double>::quiet_NaN();
   std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
@@ -155,13 +171,25 @@ int runTrain(const TrainOptions& o) {
       mice.push_back(m.get());
       devices.push_back(std::move(m));
     }
-  } else if (o.device == "phantom") {
+  } else if (o.device == "phantom" || o.device == "phantom,phantom") {
+    const bool two = o.device == "phantom,phantom";
 #ifdef PALPA_HAVE_OPENHAPTICS
+    if (two) {
+      // HD's scheduler is one per process and an OpenHapticsDevice owns it (its callback
+      // makes its own device current), so two of them would each start it: both PHANToMs need
+      // one callback that reads and sends both, which this build does not have yet.
+      std::fprintf(stderr,
+                   "palpa train: --device phantom,phantom needs both PHANToMs in one HD "
+                   "scheduler callback, which this build does not have yet: use --device "
+                   "phantom, or mouse,mouse for two hands\n");
+      return 2;
+    }
     devices.push_back(std::make_unique<haptics::OpenHapticsDevice>());
 #else
     std::fprintf(stderr,
                  "palpa train: this build has no OpenHaptics (the HD SDK was not found when it "
-                 "was built): use --device mouse\n");
+                 "was built): use --device %s\n",
+                 two ? "mouse,mouse" : "mouse");
     return 2;
 #endif
   } else {
@@ -237,7 +265,7 @@ int runTrain(const TrainOptions& o) {
   double fps = std::numeric_limits<double>::quiet_NaN();
   double progress = std::numeric_limits<double>::quiet_NaN();
   std::uint64_t lastTick = ~0ull;
-  bool haveSample = false;
+  bool haveSample = false, haveRight = false;
   // The trainee's messages, and how the session ended.
   struct Shown {
     double time_s;
@@ -280,6 +308,11 @@ int runTrain(const TrainOptions& o) {
     // Until the loop has published a sample, the buffer's slot is no sample at all.
     haveSample = loop.latestSample().take() || haveSample;
     const core::ServoSample& s = loop.latestSample().front();
+    // The right hand, in a two-handed session: its tool and force arrow too.
+    const bool twoHands = loop.handCount() > 1;
+    if (twoHands) haveRight = loop.latestSample(1).take() || haveRight;
+    const core::ServoSample& right = loop.latestSample(1).front();
+    if (haveRight) showHand(view, cueFinder, right, true, 1);
     // A missed grasp's tick, where this thread sees every tick.
     std::optional<core::ServoSample> missed;
     if (!record) {
@@ -291,15 +324,8 @@ int runTrain(const TrainOptions& o) {
         }
       }
     }
-    core::Pose tip;
-    tip.position = Eigen::Vector3d(s.position_mm[0], s.position_mm[1], s.position_mm[2]);
-    tip.orientation =
-        Eigen::Quaterniond(s.orientation[0], s.orientation[1], s.orientation[2], s.orientation[3]);
     const bool free = s.tool == core::ToolState::Free || s.tool == core::ToolState::Relaxing;
-    const ui::ToolCues cues = free ? cueFinder.find(tip.position) : ui::ToolCues{};
-    view.setTool(tip, s.tool == core::ToolState::Grasping || s.tool == core::ToolState::Building,
-                 free && haveSample ? &cues : nullptr);
-    view.setForce(tip.position, Eigen::Vector3d(s.force_mN[0], s.force_mN[1], s.force_mN[2]));
+    const ui::ToolCues cues = showHand(view, cueFinder, s, haveSample, 0);
     const Clock::time_point now = Clock::now();
     // A grasp the button asked for but the tool did not take: the tip was too far. Seen in
     // the ring's samples when nobody records, else as the button's press in this frame's
@@ -374,6 +400,12 @@ int runTrain(const TrainOptions& o) {
     hud.progress = progress;
     hud.scenario = scenario ? scenario->name : "";
     hud.tool = core::toolStateName(s.tool);
+    if (haveRight) {
+      hud.right.force_N = 1e-3 * norm3(right.force_mN);
+      hud.right.tissueForce_N = 1e-3 * norm3(right.simForce_mN);
+      hud.right.torque_Nmm = 1e-3 * norm3(right.torque_mNmm);
+      hud.right.tool = core::toolStateName(right.tool);
+    }
     if (!mice.empty()) hud.notice = ui::kTrainerControls;
     view.setHud(hud);
     const double elapsed = std::chrono::duration<double>(now - began).count();
@@ -481,6 +513,10 @@ int runTrain(const TrainOptions& o) {
   nlohmann::json shown = nlohmann::json::array();
   for (const Shown& m : messages) shown.push_back({{"time_s", m.time_s}, {"text", m.text}});
   result["messages"] = shown;
+  // The tools the last frame drew, each hand's tip as its actors place it.
+  nlohmann::json drawn = nlohmann::json::array();
+  for (const Eigen::Vector3d& p : view.toolTips()) drawn.push_back({p.x(), p.y(), p.z()});
+  result["tools_drawn"] = drawn;
   if (record) result["score_card"] = card;
   // Everything is written before the card waits: nothing depends on how it is closed.
   if (!o.jsonPath.empty()) writeJsonFile(o.jsonPath, result);
@@ -503,8 +539,8 @@ Action addTrainCommand(CLI::App& app) {
   cmd->add_option("--device", o->device,
                   "mouse, phantom (OpenHaptics), or script (plays --script or the scenario's, "
                   "one- or two-handed); two hands: mouse,mouse (Tab switches the hand the "
-                  "pointer drives)")
-      ->check(CLI::IsMember({"mouse", "phantom", "script", "mouse,mouse"}))
+                  "pointer drives) or phantom,phantom")
+      ->check(CLI::IsMember({"mouse", "phantom", "script", "mouse,mouse", "phantom,phantom"}))
       ->default_str("mouse");
   cmd->add_option("--script", o->script, "JSON keyframes for --device script");
   cmd->add_option("--trainee", o->trainee, "record the session for this trainee");
