@@ -7,6 +7,13 @@
 namespace palpa::core {
 namespace {
 
+// The unit normal of triangle t, by its winding.
+Eigen::Vector3d faceNormal(const TriangleMesh& mesh, int t) {
+  const Eigen::Vector3d n =
+      (mesh.corner(t, 1) - mesh.corner(t, 0)).cross(mesh.corner(t, 2) - mesh.corner(t, 0));
+  return n.normalized();
+}
+
 // Relaxed: every node this close to its rest place [mm] and slower than this [mm/s], for this
 // many ticks in a row. Not a speed alone: CG's tolerance leaves a stiff organ jittering by
 // ~1e-5 mm a tick (the gallbladder's 255 kPa: 3-8e-3 mm/s), and with a 1e-3 mm/s bound it
@@ -130,6 +137,12 @@ GraspStart Grasp::begin(const Pose& tip, const Eigen::Vector3d* gridAnchor) {
     for (size_t p = 0; p < patch.points.size(); ++p) m_footprintOffsets[p] = patch.points[p] - p0;
     m_footprintMoved.resize(patch.points.size());
     m_footprintAreas = patch.areas;
+    // Room for a second hand's jaws (joinSecondGrip), the same footprint moved.
+    m_gripNormal = faceNormal(mesh, closest.triangle);
+    m_secondSlot = SecondGrip();
+    m_secondSlot.bond.reserveCells(static_cast<int>(patch.points.size()));
+    m_secondPoints.resize(patch.points.size());
+    m_second = nullptr;
     m_gripStiffness = m_settings.bondFactor * m_settings.youngsModulus_kPa;
     m_coupling = FingerCoupling();
   } else {
@@ -171,11 +184,7 @@ GraspStart Grasp::begin(const Pose& tip, const Eigen::Vector3d* gridAnchor) {
 void Grasp::measureContactStiffness(const ClosestPoint& closest) noexcept {
   // A micron along the surface, one step, and back to rest: far inside the linear range.
   constexpr double kNudge_mm = 1e-3;
-  const TriangleMesh& mesh = m_bvh->mesh();
-  const int t = closest.triangle;
-  const Eigen::Vector3d n =
-      (mesh.corner(t, 1) - mesh.corner(t, 0)).cross(mesh.corner(t, 2) - mesh.corner(t, 0));
-  const Eigen::Vector3d along = n.unitOrthogonal();
+  const Eigen::Vector3d along = faceNormal(m_bvh->mesh(), closest.triangle).unitOrthogonal();
   const Eigen::Matrix3d I = Eigen::Matrix3d::Identity();
   m_solver->setGripPose(closest.point + kNudge_mm * along, I);
   m_solver->step();
@@ -204,31 +213,39 @@ SurfaceBond Grasp::jawBond(const Eigen::Vector3d& p0, double cellSize_mm,
   return bond;
 }
 
-std::unique_ptr<SecondGrip> Grasp::makeSecondGrip(const Pose& tip) const {
-  if (m_state != GraspState::Holding || m_settings.grip != GripMode::Jaw) return nullptr;
-  const ClosestPoint closest = m_bvh->closestPoint(tip.position);
-  if (closest.triangle < 0 || !(closest.distance <= m_settings.captureDistance_mm)) {
-    return nullptr;
+bool Grasp::joinSecondGrip(const Pose& tip) noexcept {
+  if (m_state != GraspState::Holding || m_settings.grip != GripMode::Jaw || m_second != nullptr ||
+      m_footprintOffsets.empty() || !tip.position.allFinite() ||
+      !tip.orientation.coeffs().allFinite()) {
+    return false;
   }
-  Eigen::Vector3d rst;
-  const int cell = m_lattice.locate(closest.point, rst);
-  if (cell < 0) return nullptr;  // outside this lattice: the hands do not share it
-  auto grip = std::make_unique<SecondGrip>();
-  // The edge correction of level 0's cells, as the first grip's: away from the first grip the
-  // graded lattice is coarser (the liver's 20 mm), and half such a cell is wider than the
-  // jaw's radius. There a bond through a coarse cell acts like a wider footprint (see
-  // bondEdgeCorrection): the second hand's grip is stiffer than the same grip taken first.
-  grip->bond = jawBond(closest.point, regionCellSize(m_settings));
-  if (grip->bond.empty()) return nullptr;
-  grip->graspPose.position = closest.point;
-  grip->graspPose.orientation = tip.orientation.normalized();
-  grip->tipStart = tip.position;
-  return grip;
+  const ClosestPoint closest = m_bvh->closestPoint(tip.position);
+  if (closest.triangle < 0 || !(closest.distance <= m_settings.captureDistance_mm)) return false;
+  // The first jaws' footprint was cut with level 0's edge correction; away from the first grip
+  // the graded lattice is coarser (the liver's 20 mm), where a bond through a coarse cell acts
+  // like a wider footprint (see bondEdgeCorrection): the second hand's grip is stiffer than
+  // the same grip taken first.
+  const Eigen::Matrix3d turn =
+      Eigen::Quaterniond::FromTwoVectors(m_gripNormal, faceNormal(m_bvh->mesh(), closest.triangle))
+          .toRotationMatrix();
+  for (size_t p = 0; p < m_footprintOffsets.size(); ++p) {
+    m_secondPoints[p] = closest.point + turn * m_footprintOffsets[p];
+  }
+  SurfaceBond& bond = m_secondSlot.bond;
+  if (!bond.reembed(m_lattice, m_secondPoints, m_footprintAreas, m_gripStiffness, closest.point)) {
+    return false;  // outside this lattice: the hands do not share it
+  }
+  m_secondSlot.graspPose.position = closest.point;
+  m_secondSlot.graspPose.orientation = tip.orientation.normalized();
+  m_secondSlot.tipStart = tip.position;
+  m_second = &m_secondSlot;
+  m_solver->setSecondGrip(&bond);
+  return true;
 }
 
-void Grasp::attachSecondGrip(const SecondGrip* grip) noexcept {
-  m_second = grip;
-  m_solver->setSecondGrip(grip != nullptr ? &grip->bond : nullptr);
+void Grasp::leaveSecondGrip() noexcept {
+  m_second = nullptr;
+  m_solver->setSecondGrip(nullptr);
 }
 
 void Grasp::placeSecondGrip(const Pose& tip) noexcept {

@@ -165,7 +165,7 @@ void ServoLoop::joinOrLeave(int index) noexcept {
       return;
     }
     // Let go, or the lattice's own hand did: the jaws leave the solve.
-    if (shared != nullptr) shared->attachSecondGrip(nullptr);
+    if (shared != nullptr) shared->leaveSecondGrip();
     hand.joined = false;
     hand.tool.events |= kGraspEnded;
     return;
@@ -178,14 +178,8 @@ void ServoLoop::joinOrLeave(int index) noexcept {
       (own != ToolState::Free && own != ToolState::Relaxing)) {
     return;
   }
-  // Set-up on the joining tick: the footprint's bond in the other's lattice.
-  try {
-    hand.second = shared->makeSecondGrip(hand.state.pose);
-  } catch (...) {
-    hand.second.reset();
-  }
-  if (hand.second == nullptr) return;  // out of reach: the hand's own tools take the press
-  shared->attachSecondGrip(hand.second.get());
+  // The footprint's bond in the other's lattice, in the room it keeps for it.
+  if (!shared->joinSecondGrip(hand.state.pose)) return;  // out of reach: the hand's own tools
   shared->placeSecondGrip(hand.state.pose);
   hand.joined = true;
   hand.tool.events |= kGraspStarted;

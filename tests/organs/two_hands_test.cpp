@@ -44,10 +44,16 @@ TEST(TwoHands, PullingWithTheRightHandChangesTheForceOnTheHeldLeftOne) {
   TwoHandsOnTheLiver scene;
   core::Grasp grasp(*scene.bvh, scene.settings);
   ASSERT_EQ(grasp.begin(scene.left).status, core::GraspStatus::Started);
-  const std::unique_ptr<core::SecondGrip> second = grasp.makeSecondGrip(scene.right);
-  ASSERT_NE(second, nullptr);
-  EXPECT_GT(second->bond.area(), 20.0);  // a jaw's footprint [mm^2], not a point
-  grasp.attachSecondGrip(second.get());
+  const std::size_t before = test::allocationCountOnThisThread();
+  ASSERT_TRUE(grasp.joinSecondGrip(scene.right));
+  EXPECT_EQ(test::allocationCountOnThisThread() - before, 0u);  // joining is servo work
+  ASSERT_NE(grasp.secondGrip(), nullptr);
+  // A jaw's footprint [mm^2], not a point: the first jaws' whole (the liver's surface is near
+  // flat over a 5 mm jaw at both points).
+  EXPECT_GT(grasp.secondGrip()->bond.area(), 20.0);
+  EXPECT_NEAR(grasp.secondGrip()->bond.area(), grasp.gripBond().area(),
+              0.05 * grasp.gripBond().area());
+  EXPECT_FALSE(grasp.joinSecondGrip(scene.right));  // one second hand at a time
 
   // The left hand retracts 5 mm up and then holds still; the right grasps where it is.
   core::Pose leftTip = scene.left;
@@ -88,9 +94,14 @@ TEST(TwoHands, ASecondHandOffTheSurfaceGetsNoGrip) {
   ASSERT_EQ(grasp.begin(scene.left).status, core::GraspStatus::Started);
   core::Pose far = scene.right;
   far.position.z() += 2.0 * scene.settings.captureDistance_mm;
-  EXPECT_EQ(grasp.makeSecondGrip(far), nullptr);
+  EXPECT_FALSE(grasp.joinSecondGrip(far));
+  EXPECT_EQ(grasp.secondGrip(), nullptr);
   // Without a second grip the second hand feels nothing.
-  grasp.attachSecondGrip(nullptr);
+  EXPECT_EQ(grasp.secondGripWrench().force.norm(), 0.0);
+  // Joined and let go: the same.
+  ASSERT_TRUE(grasp.joinSecondGrip(scene.right));
+  grasp.leaveSecondGrip();
+  EXPECT_EQ(grasp.secondGrip(), nullptr);
   EXPECT_EQ(grasp.secondGripWrench().force.norm(), 0.0);
 }
 
@@ -245,17 +256,29 @@ TEST(TwoHands, AJoinedHandThatLosesTheLatticeDoesNotGraspAgainWhileItsButtonStay
 
 TEST(TwoHands, TicksWithTwoToolsOnOneSharedLatticeAllocateNothing) {
   TwoHandsOnTheLiver scene;
+  // The tick on which the right joins the left's lattice, from a first run.
+  int join = -1;
+  {
+    TwoHandRun first(scene, pullScript(scene, true), 2.2);
+    first.runTo(900);
+    for (std::size_t k = 0; k < first.samples[1].size() && join < 0; ++k) {
+      if ((first.samples[1][k].toolEvents & haptics::kGraspStarted) != 0)
+        join = static_cast<int>(k);
+    }
+  }
+  ASSERT_GT(join, 10);
   TwoHandRun run(scene, pullScript(scene, true), 2.2);
-  run.runTo(900);  // both hold, the right joined
-  ASSERT_EQ(run.samples[1].back().graspId, run.samples[0].back().graspId);
+  run.runTo(join - 5);  // the left holds (its lattice built inline), the right about to join
+  ASSERT_EQ(run.loop->tools(0).state(), haptics::ToolState::Grasping);
   haptics::ServoSample s[2];
   const std::size_t before = test::allocationCount();
-  for (int k = 900; k < 1600; ++k) {  // the right holds, pulls and holds on
+  for (int k = join - 5; k < 1600; ++k) {  // the right joins, holds, pulls and holds on
     run.loop->tick();
     run.loop->samples().pop(s, 2);
   }
   EXPECT_EQ(test::allocationCount() - before, 0u);
   EXPECT_EQ(s[1].tool, haptics::ToolState::Grasping);
+  EXPECT_EQ(s[1].graspId, s[0].graspId);  // on the left's lattice
 }
 
 }  // namespace

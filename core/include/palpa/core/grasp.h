@@ -206,15 +206,15 @@ class Grasp {
   // Allocation-free (the scratch is sized at begin()).
   void takeDeformation(const Grasp& from) noexcept;
 
-  // Two hands on one lattice. Set-up, allocates: a second hand's jaws at the surface nearest
-  // `tip`, in this lattice. It reads only what stepping does not change (the lattice's rest
-  // geometry, the mesh, the settings), so it may run on another thread while this grasp steps.
-  // Null unless the grasp holds with jaws, a surface point is within the capture distance and
-  // it lies in the lattice.
-  std::unique_ptr<SecondGrip> makeSecondGrip(const Pose& tip) const;
-  // Servo side, allocation-free: the second hand's jaws join the solve (the caller keeps
-  // `grip` alive while attached), or leave it (null).
-  void attachSecondGrip(const SecondGrip* grip) noexcept;
+  // Two hands on one lattice, servo side, allocation-free: a second hand's jaws join the solve
+  // at the surface nearest `tip`, their footprint the first jaws' (as begin() cut it), turned
+  // from the surface's normal there onto the one at the new point and carried to it, embedded
+  // in the room begin() made for it. False (and nothing joins) unless the grasp holds with
+  // jaws, no second hand holds yet, a surface point is within the capture distance and the
+  // footprint lies in the lattice.
+  bool joinSecondGrip(const Pose& tip) noexcept;
+  // The second hand's jaws leave the solve.
+  void leaveSecondGrip() noexcept;
   const SecondGrip* secondGrip() const noexcept { return m_second; }
   // Before step() or settle(): where the second hand's tip is this tick.
   void placeSecondGrip(const Pose& tip) noexcept;
@@ -290,8 +290,13 @@ class Grasp {
   std::unique_ptr<LatticeSolver> m_solver;
   FingerCoupling m_coupling;
   SurfaceBond m_gripBond, m_supportBond;
-  const SecondGrip* m_second = nullptr;  // not owned
-  std::vector<int> m_strainSprings;      // lattice springs that gripStrain() averages
+  const SecondGrip* m_second = nullptr;  // &m_secondSlot while a second hand holds, else null
+  SecondGrip m_secondSlot;               // its bond has room for the footprint (begin())
+  // The first jaws' footprint normal at p0 (the face's there), and the points a second hand's
+  // footprint is moved to (joinSecondGrip).
+  Eigen::Vector3d m_gripNormal = Eigen::Vector3d::UnitZ();
+  std::vector<Eigen::Vector3d> m_secondPoints;
+  std::vector<int> m_strainSprings;  // lattice springs that gripStrain() averages
   // takeDeformation()'s scratch: 6 x #nodes displacements [mm] and velocities [mm/s] summed,
   // and per node how many summed (-1: placed already).
   Eigen::Matrix<double, 6, Eigen::Dynamic> m_transfer;

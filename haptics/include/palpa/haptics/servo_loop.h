@@ -50,8 +50,8 @@ struct ServoStats {
 // building a lattice of their own. Both grips then act in one solve, and each hand's wrench
 // is its own bond's: each feels what the other does to the tissue. The joined hand's tools
 // sit out while it holds; it lets go when its button opens, or when the lattice's own hand
-// lets go (the lattice relaxes without it). The second grip is built on the tick that joins
-// (set-up: it allocates, as an inline build does); the ticks it is held allocate nothing.
+// lets go (the lattice relaxes without it). The second grip is embedded on the tick that
+// joins, in room the lattice made for it when it was built: joining allocates nothing either.
 //
 // start() runs the ticks on the device's own servo clock when it has one, else on a thread of
 // its own that sleeps to absolute deadlines (clock_nanosleep, TIMER_ABSTIME) so that the
@@ -119,11 +119,9 @@ class ServoLoop {
     bool read = false;
     ToolOutput tool;
     SafetyOutput safe;
-    // Joined to the other hand's lattice: its jaws, while they hold (else null), and the last
-    // second grip built, kept until the next join so that letting go frees nothing here.
+    // Joined to the other hand's lattice: its jaws are the lattice's second grip.
     bool joined = false;
     bool buttonWas = false;  // at the last tick, for the joining press
-    std::unique_ptr<core::SecondGrip> second;
   };
 
   static void deviceTick(void* context) noexcept;
