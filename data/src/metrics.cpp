@@ -168,7 +168,10 @@ std::vector<double> taskProgressSoFar(std::span<const ServoSample> samples,
       } else {
         achieved = std::max(achieved, (position(s) - p0).dot(axis));
       }
-      if (counts) best = std::max(best, std::clamp(achieved / goal, 0.0, 1.0));
+      // A share below 1e-9 is the round-off of a move across the task's axis (a 20 mm goal's
+      // 2e-8 mm), not progress: the trainee's card would read "3.6e-14% of the task done".
+      const double share = std::clamp(achieved / goal, 0.0, 1.0);
+      if (counts && share > 1e-9) best = std::max(best, share);
       progress[j] = best;
       if (ends) {
         ++j;

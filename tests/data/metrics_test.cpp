@@ -192,6 +192,20 @@ TEST(MetricsTest, ProgressSoFarFollowsTheBestGraspTickByTick) {
   }
 }
 
+TEST(MetricsTest, APullAcrossTheTasksAxisMakesNoProgress) {
+  // 20 mm sideways from the target, the axis +z: the projection's round-off (a z that drifts
+  // by 1e-13 mm) is no progress, and the card says "none of the task done".
+  std::vector<ServoSample> samples;
+  appendPull(samples, Eigen::Vector3d(0, 0, 45), Eigen::Vector3d(0.02, 0, 1e-16), 1000);
+  const Scenario scenario = retractScenario();
+  EXPECT_EQ(taskProgressSoFar(samples, scenario.task).back(), 0.0);
+  EXPECT_EQ(metricValue(computeMetrics(samples, scenario), "task_progress"), 0.0);
+  // A pull of a micron along it still counts.
+  samples.clear();
+  appendPull(samples, Eigen::Vector3d(0, 0, 45), Eigen::Vector3d(0, 0, 1e-6), 1000);
+  EXPECT_GT(taskProgressSoFar(samples, scenario.task).back(), 0.0);
+}
+
 TEST(MetricsTest, StraightPullWithExactStepsHasExactlyZeroJerk) {
   // Steps of 2^-6 mm are exact in binary: 1280 of them make 20 mm, and every difference
   // is exact, so path, economy, progress and jerk are exact too.
