@@ -176,7 +176,7 @@ BENCHMARK(BM_TickTwoHandsSharedLattice);
 // The tissue model's probe (the catalog's sphere: jaw bond, graded lattice glued below
 // z = -40), pressed 4 mm in and held, or sweeping 60 mm of arc across the top and back at
 // 30 mm/s, sliding in the friction cone (closest point, normal and the footprint embedded
-// afresh on the ticks it slides).
+// afresh on the ticks it slides, and the lattices that follow it handed over).
 void BM_TickProbingTissue(benchmark::State& state) {
   const bool sweep = state.range(0) != 0;
   Scene scene;
@@ -184,6 +184,9 @@ void BM_TickProbingTissue(benchmark::State& state) {
   ToolSettings settings = inlineTools(ToolMode::Probe);
   core::applyModel(core::GraspModel::Tissue, core::kTissuePoissonRatio, settings.grasp);
   settings.grasp.support = {true, -40.0};
+  // The sliding probe's lattice is built again further along as it goes: beside the loop, as
+  // live, so that the ticks are the servo thread's own work.
+  settings.buildBeside = true;
   auto onArc = [](double s, double r) {
     return Eigen::Vector3d(r * std::sin(s / 45.0), 0.0, r * std::cos(s / 45.0));
   };
@@ -192,7 +195,10 @@ void BM_TickProbingTissue(benchmark::State& state) {
     device.state.pose.position = onArc(-30.0, 46.0 - 5.0 * k / 200.0);
     loop.tick();
   }
-  for (int k = 0; k < 200; ++k) loop.tick();
+  for (int k = 0; k < 200 || loop.tools().grasp() == nullptr; ++k) {
+    if (k >= 200) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    loop.tick();
+  }
   std::size_t n = 0;
   ServoSample sink[256];
   double s = -30.0, ds = 0.03;  // [mm] of arc, per tick
