@@ -187,6 +187,7 @@ bool ToolMachine::touches(const Eigen::Vector3d& tip, ToolOutput& out) noexcept 
   m_entryNormal = m_normal;
   m_lastKnown = false;
   m_handoverOffset.setZero();
+  m_failedAnchor.setConstant(std::numeric_limits<double>::quiet_NaN());
   m_contact = closest.point;
   drop();  // a relaxing lattice gives way
   m_state = ToolState::Probing;
@@ -427,24 +428,24 @@ void ToolMachine::returnSlide(core::Wrench& w) noexcept {
   }
 }
 
-}  // namespace palpa::haptics
-
-namespace palpa::haptics {
-
 void ToolMachine::followProbe(ToolOutput& out) noexcept {
   if (m_pendingId != 0 || m_grasp->settings().grip != core::GripMode::Jaw) return;
   const Eigen::Vector3d anchor = m_grasp->gridAnchor();
   const Eigen::Vector3d cells = ((m_contact - anchor) / m_followStep_mm).array().round();
   if (cells.isZero()) return;  // within half a step of the finest level's centre
+  const Eigen::Vector3d target = anchor + m_followStep_mm * cells;
+  if (target == m_failedAnchor) return;  // that one could not be built: wait for the next
   m_pendingNormal = m_normal;
+  m_pendingAnchor = target;
   core::Pose contact;
   contact.position = m_contact;
-  requestBuild(contact, Purpose::Follow, out, anchor + m_followStep_mm * cells);
+  requestBuild(contact, Purpose::Follow, out, target);
 }
 
 void ToolMachine::adoptFollow(const BuildResult& result) noexcept {
   if (result.grasp == nullptr) {
-    // The old lattice carries on; the next ask waits until the contact has slid as far again.
+    // The old lattice carries on; the next ask waits until the contact is nearer another step.
+    m_failedAnchor = m_pendingAnchor;
     return;
   }
   if (m_state != ToolState::Probing || m_grasp == nullptr) {

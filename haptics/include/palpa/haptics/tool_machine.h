@@ -189,6 +189,10 @@ class ToolMachine {
   Eigen::Vector3d m_proxy = Eigen::Vector3d::Zero();
   Eigen::Vector3d m_entryNormal = Eigen::Vector3d::UnitZ();    // where the probe's lattice was cut
   Eigen::Vector3d m_pendingNormal = Eigen::Vector3d::UnitZ();  // the same, for a Follow build
+  // A Follow build's grid anchor, and the last one that could not be built (NaN: none).
+  Eigen::Vector3d m_pendingAnchor = Eigen::Vector3d::Zero();
+  Eigen::Vector3d m_failedAnchor =
+      Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
   // A Follow build shifts the grids by whole steps of this [mm] (followStep), once the contact
   // is more than half a step from the finest level's centre along an axis.
   double m_followStep_mm = 0.0;
