@@ -423,8 +423,7 @@ void Grasp::takeDeformation(const Grasp& from) noexcept {
     // The trilinear field of the cell's corners at rst.
     m_transfer.col(i).setZero();
     for (int c = 0; c < 8; ++c) {
-      const double w = ((c & 1) ? rst.x() : 1.0 - rst.x()) * ((c & 2) ? rst.y() : 1.0 - rst.y()) *
-                       ((c & 4) ? rst.z() : 1.0 - rst.z());
+      const double w = trilinearWeight(c, rst);
       const int n = old.cellNodes[cell][c];
       m_transfer.col(i).head<3>() += w * (oldX.col(n) - old.restPositions.col(n));
       m_transfer.col(i).tail<3>() += w * oldV.col(n);

@@ -136,10 +136,7 @@ void SurfaceBond::addPoint(BondCell& b, const Eigen::Vector3d& point, const Eige
                            double h, double area) noexcept {
   // Trilinear weights of the 8 corners, corner c at offset bits (x, y, z).
   Eigen::Matrix<double, 8, 1> w;
-  for (int c = 0; c < 8; ++c) {
-    w[c] = ((c & 1) ? rst.x() : 1.0 - rst.x()) * ((c & 2) ? rst.y() : 1.0 - rst.y()) *
-           ((c & 4) ? rst.z() : 1.0 - rst.z());
-  }
+  for (int c = 0; c < 8; ++c) w[c] = trilinearWeight(c, rst);
   const Eigen::Vector3d e = point - m_reference;
   b.g += h * w * w.transpose();
   b.m += h * w;

@@ -77,8 +77,7 @@ FieldAt fieldAt(const core::Grasp& grasp, const Eigen::Vector3d& p) {
   if (cell < 0) return f;
   f.inside = true;
   for (int c = 0; c < 8; ++c) {
-    const double w = ((c & 1) ? rst.x() : 1.0 - rst.x()) * ((c & 2) ? rst.y() : 1.0 - rst.y()) *
-                     ((c & 4) ? rst.z() : 1.0 - rst.z());
+    const double w = core::trilinearWeight(c, rst);
     const int n = grasp.lattice().cellNodes[cell][c];
     f.x += w * grasp.solver().positions().col(n);
     f.v += w * grasp.solver().velocities().col(n);

@@ -56,8 +56,7 @@ Eigen::Vector3d deformed(const core::Grasp& grasp, const Eigen::Vector3d& p) {
   const Eigen::Matrix3Xd& x = grasp.solver().positions();
   Eigen::Vector3d out = Eigen::Vector3d::Zero();
   for (int c = 0; c < 8; ++c) {
-    const double w = ((c & 1) ? rst.x() : 1.0 - rst.x()) * ((c & 2) ? rst.y() : 1.0 - rst.y()) *
-                     ((c & 4) ? rst.z() : 1.0 - rst.z());
+    const double w = core::trilinearWeight(c, rst);
     out += w * x.col(lattice.cellNodes[cell][c]);
   }
   return out;

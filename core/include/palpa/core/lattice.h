@@ -76,6 +76,13 @@ struct Lattice {
   int locate(const Eigen::Vector3d& p, Eigen::Vector3d& rst) const;
 };
 
+// The trilinear weight of a cell's corner c (offset bits (x, y, z), as Lattice::cellNodes) at
+// parameters rst in [0, 1]^3.
+inline double trilinearWeight(int c, const Eigen::Vector3d& rst) noexcept {
+  return ((c & 1) ? rst.x() : 1.0 - rst.x()) * ((c & 2) ? rst.y() : 1.0 - rst.y()) *
+         ((c & 4) ? rst.z() : 1.0 - rst.z());
+}
+
 // Lays the 28 springs of each listed cell and the lumped masses: the 12 edges and 12 face
 // diagonals at k, the 4 body diagonals at bodyWeight x k. No node is fixed and there is no
 // operation node yet: the caller sets the boundary conditions.
