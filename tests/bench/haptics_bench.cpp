@@ -102,8 +102,12 @@ ToolSettings tissueTools() {
 }
 
 // The ticks' own work (busy_us of the left hand's samples: the whole tick) as percentiles.
-void tickPercentiles(benchmark::State& state, std::vector<float>& busy_us) {
+void tickPercentiles(benchmark::State& state, std::vector<float>& busy_us,
+                     std::vector<float>& iterations) {
   if (busy_us.empty()) return;
+  std::sort(iterations.begin(), iterations.end());
+  state.counters["cg_p50"] = iterations[iterations.size() / 2];
+  state.counters["cg_p99"] = iterations[static_cast<std::size_t>(0.99 * (iterations.size() - 1))];
   std::sort(busy_us.begin(), busy_us.end());
   auto at = [&](double q) {
     return static_cast<double>(busy_us[static_cast<std::size_t>(q * (busy_us.size() - 1))]);
@@ -113,16 +117,28 @@ void tickPercentiles(benchmark::State& state, std::vector<float>& busy_us) {
   state.counters["max_us"] = static_cast<double>(busy_us.back());
 }
 
+// The size of the left hand's lattice: its nodes, springs and cells with a volume term.
+void latticeCounters(benchmark::State& state, const ServoLoop& loop) {
+  const core::Grasp* grasp = loop.tools(0).grasp();
+  if (grasp == nullptr) return;
+  state.counters["nodes"] = grasp->lattice().nodeCount();
+  state.counters["springs"] = static_cast<double>(grasp->lattice().springs.size());
+  state.counters["cells"] = grasp->lattice().cellCount();
+}
+
 // Runs the ticks, keeping each tick's busy_us from the left hand's samples (the first of each
 // tick's samples; the right's carries the same).
 void timeTicks(benchmark::State& state, ServoLoop& loop) {
-  std::vector<float> busy;
+  std::vector<float> busy, iterations;
   busy.reserve(1 << 20);
+  iterations.reserve(1 << 20);
   ServoSample sink[512];
   auto drain = [&] {
     const std::size_t n = loop.samples().pop(sink, 512);
     for (std::size_t k = 0; k < n; ++k) {
-      if (sink[k].hand == 0 && busy.size() < busy.capacity()) busy.push_back(sink[k].busy_us);
+      if (sink[k].hand != 0 || busy.size() == busy.capacity()) continue;
+      busy.push_back(sink[k].busy_us);
+      iterations.push_back(static_cast<float>(sink[k].cgIterations));
     }
   };
   drain();
@@ -132,7 +148,7 @@ void timeTicks(benchmark::State& state, ServoLoop& loop) {
     if (++n % 128 == 0) drain();
   }
   drain();
-  tickPercentiles(state, busy);
+  tickPercentiles(state, busy, iterations);
 }
 
 // One hand holding a tissue-model grasp pulled 5 mm: the reference for the two hands below.
@@ -147,6 +163,7 @@ void BM_TickGraspingTissueModel(benchmark::State& state) {
   for (int k = 0; k < 200; ++k) loop.tick();
   timeTicks(state, loop);
   state.counters["grasping"] = loop.tools().state() == ToolState::Grasping;
+  latticeCounters(state, loop);
 }
 BENCHMARK(BM_TickGraspingTissueModel);
 
@@ -170,6 +187,7 @@ void BM_TickTwoHandsSharedLattice(benchmark::State& state) {
   state.counters["shared"] = loop.tools(0).state() == ToolState::Grasping &&
                              loop.tools(1).state() == ToolState::Free &&
                              loop.tools(0).grasp()->secondGrip() != nullptr;
+  latticeCounters(state, loop);
 }
 BENCHMARK(BM_TickTwoHandsSharedLattice);
 
