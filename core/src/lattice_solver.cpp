@@ -8,13 +8,13 @@
 namespace palpa::core {
 namespace {
 
-// Pseudo time step of the static solve: adds M / tau^2 to K so that free rigid modes stay
-// solvable; with tau = 10 s it is ~1e-5 of a soft spring, so Newton still converges fast.
-constexpr double kStaticTau_s = 10.0;
-
 double dot(const Eigen::Matrix3Xd& a, const Eigen::Matrix3Xd& b) noexcept {
   return (a.array() * b.array()).sum();
 }
+
+// Pseudo time step of the static solve: adds M / tau^2 to K so that free rigid modes stay
+// solvable; with tau = 10 s it is ~1e-5 of a soft spring, so Newton still converges fast.
+constexpr double kStaticTau_s = 10.0;
 
 std::array<const double*, 8> cornersOf(const Eigen::Matrix3Xd& x,
                                        const std::array<int, 8>& nodes) noexcept {
@@ -74,6 +74,9 @@ LatticeSolver::LatticeSolver(const Lattice& lattice, const SolverSettings& setti
   for (std::vector<double>* a : {&m_dx, &m_dy, &m_dz, &m_nx, &m_ny, &m_nz, &m_tension,
                                  &m_transverse, &m_axialExcess, &m_stretchY})
     a->assign(springs, 0.0);
+  m_blocks.assign(springs, Double4{0.0, 0.0, 0.0, 0.0});
+  m_in4.assign(nodes, Double4{0.0, 0.0, 0.0, 0.0});
+  m_out4.assign(nodes, Double4{0.0, 0.0, 0.0, 0.0});
   // Springs grouped by their first node, so that the hot loops keep that node's sums in
   // registers instead of chaining loads and stores through memory.
   std::vector<int> order(springs);
@@ -304,14 +307,12 @@ void LatticeSolver::springLawFixUp(int springs) noexcept {
 }
 
 void LatticeSolver::computeForces() noexcept {
-  m_f.setZero();
   const int nodes = nodeCount();
   const int springs = static_cast<int>(m_springJ.size());
   // Three passes over the springs: gather x_j - x_i, evaluate the spring law on contiguous
   // arrays (no branch, no call: it vectorises, and the square root and the divisions run
   // several springs at a time), then scatter. Raw restrict pointers: no store aliases a load.
   const double* __restrict x = m_x.data();
-  double* __restrict f = m_f.data();
   const int* __restrict springI = m_springI.data();
   const int* __restrict springJ = m_springJ.data();
   double* __restrict dx = m_dx.data();
@@ -325,27 +326,28 @@ void LatticeSolver::computeForces() noexcept {
   }
   springLawPass(springs);
   if (m_law == SpringLaw::Logarithmic) springLawFixUp(springs);
-  const double* __restrict nx = m_nx.data();
-  const double* __restrict ny = m_ny.data();
-  const double* __restrict nz = m_nz.data();
+  Double4* __restrict blocks = m_blocks.data();
+  for (int s = 0; s < springs; ++s) blocks[s] = Double4{m_nx[s], m_ny[s], m_nz[s], m_transverse[s]};
+  // The scatter on a padded copy of f, as the stiffness product's: t (n, kt) per spring, whose
+  // fourth lane is padding.
   const double* __restrict tension = m_tension.data();
   const int* __restrict owner = m_ownerOffsets.data();
+  Double4* __restrict out = m_out4.data();
+  for (int i = 0; i < nodes; ++i) out[i] = Double4{0.0, 0.0, 0.0, 0.0};
   for (int i = 0; i < nodes; ++i) {
-    double fx = 0.0, fy = 0.0, fz = 0.0;
+    Double4 fi = out[i];
     for (int s = owner[i]; s < owner[i + 1]; ++s) {
       // The spring pulls i toward j when stretched, and j toward i.
-      const int j = 3 * springJ[s];
-      const double tx = tension[s] * nx[s], ty = tension[s] * ny[s], tz = tension[s] * nz[s];
-      fx += tx;
-      fy += ty;
-      fz += tz;
-      f[j] -= tx;
-      f[j + 1] -= ty;
-      f[j + 2] -= tz;
+      const Double4 t = tension[s] * blocks[s];
+      fi += t;
+      out[springJ[s]] -= t;
     }
-    f[3 * i] += fx;
-    f[3 * i + 1] += fy;
-    f[3 * i + 2] += fz;
+    out[i] = fi;
+  }
+  for (int i = 0; i < nodes; ++i) {
+    m_f(0, i) = out[i][0];
+    m_f(1, i) = out[i][1];
+    m_f(2, i) = out[i][2];
   }
   // Volume terms: f_a = -kappa (V - V0) dV/dx_a; their stiffness kappa g g^T (Gauss-Newton,
   // positive semidefinite).
@@ -366,37 +368,42 @@ void LatticeSolver::computeForces() noexcept {
   restrict(m_f);
 }
 
-void LatticeSolver::applyStiffness(Eigen::Matrix3Xd& u, Eigen::Matrix3Xd& y) const noexcept {
+void LatticeSolver::applyStiffness(Eigen::Matrix3Xd& u, Eigen::Matrix3Xd& y) noexcept {
   prolongate(u);
-  y.setZero();
+  // The springs' part on padded copies of u and y, (x, y, z, 0) per node: one spring's block
+  // product, K_s (u_i - u_j) = kt d + (ka - kt) (n . d) n, is then five vector operations and
+  // a sum, where the scalar form took some twenty instructions.
   const int nodes = nodeCount();
-  const double* __restrict in = u.data();
-  double* __restrict out = y.data();
-  const double* __restrict nxs = m_nx.data();
-  const double* __restrict nys = m_ny.data();
-  const double* __restrict nzs = m_nz.data();
-  const double* __restrict transverse = m_transverse.data();
+  Double4* __restrict in = m_in4.data();
+  Double4* __restrict out = m_out4.data();
+  for (int i = 0; i < nodes; ++i) {
+    in[i] = Double4{u(0, i), u(1, i), u(2, i), 0.0};
+    out[i] = Double4{0.0, 0.0, 0.0, 0.0};
+  }
+  const Double4* __restrict blocks = m_blocks.data();
   const double* __restrict axialExcess = m_axialExcess.data();
   const int* __restrict springJ = m_springJ.data();
   const int* __restrict owner = m_ownerOffsets.data();
   for (int i = 0; i < nodes; ++i) {
-    const double ux = in[3 * i], uy = in[3 * i + 1], uz = in[3 * i + 2];
-    double yx = 0.0, yy = 0.0, yz = 0.0;
+    const Double4 ui = in[i];
+    Double4 yi = out[i];
     for (int s = owner[i]; s < owner[i + 1]; ++s) {
-      const int j = 3 * springJ[s];
-      double kx, ky, kz;
-      springStiffnessProduct(transverse[s], axialExcess[s], nxs[s], nys[s], nzs[s], ux - in[j],
-                             uy - in[j + 1], uz - in[j + 2], kx, ky, kz);
-      yx += kx;
-      yy += ky;
-      yz += kz;
-      out[j] -= kx;
-      out[j + 1] -= ky;
-      out[j + 2] -= kz;
+      const int j = springJ[s];
+      const Double4 d = ui - in[j];  // its fourth lane is 0
+      const Double4 b = blocks[s];   // (n, kt)
+      const Double4 p = d * b;
+      const double c = axialExcess[s] * (p[0] + p[1] + p[2]);
+      // The fourth lane collects c kt: padding that is never read.
+      const Double4 k = b[3] * d + c * b;
+      yi += k;
+      out[j] -= k;
     }
-    out[3 * i] += yx;
-    out[3 * i + 1] += yy;
-    out[3 * i + 2] += yz;
+    out[i] = yi;
+  }
+  for (int i = 0; i < nodes; ++i) {
+    y(0, i) = out[i][0];
+    y(1, i) = out[i][1];
+    y(2, i) = out[i][2];
   }
   for (size_t c = 0; c < m_cellKappa.size(); ++c) {
     const Eigen::Matrix<double, 3, 8>& g = m_cellGradient[c];

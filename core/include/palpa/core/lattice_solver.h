@@ -63,6 +63,10 @@ struct StepReport {
 // freedom: they follow their masters (x = T x_masters), and the solver works on T^T K T.
 // Besides the springs, each cell may carry the volume term of Lattice::volumeModulus_kPa and
 // the surface may be bonded to the jaw and to the organ's support (SurfaceBond).
+// Four doubles in one register (a GCC and Clang vector extension): a node's (x, y, z, 0) or a
+// spring's (n, kt) in the stiffness product.
+using Double4 = double __attribute__((vector_size(32)));
+
 class LatticeSolver {
  public:
   LatticeSolver(const Lattice& lattice, const SolverSettings& settings);
@@ -140,7 +144,7 @@ class LatticeSolver {
   void springLawPass(int springs) noexcept;
   void springLawFixUp(int springs) noexcept;
   // y = T^T K T u; sets u's hanging entries to T u first.
-  void applyStiffness(Eigen::Matrix3Xd& u, Eigen::Matrix3Xd& y) const noexcept;
+  void applyStiffness(Eigen::Matrix3Xd& u, Eigen::Matrix3Xd& y) noexcept;
   void prolongate(Eigen::Matrix3Xd& a) const noexcept;  // hanging entries from their masters
   void restrict(Eigen::Matrix3Xd& a) const noexcept;    // hanging entries onto their masters
   // Solves (a M + b K) u = rhs on the free DOFs by PCG. rhs is 3 x #nodes (its constrained
@@ -167,10 +171,13 @@ class LatticeSolver {
   std::vector<double> m_nx, m_ny, m_nz;  // unit directions
   std::vector<double> m_tension;         // [mN]
   std::vector<double> m_stretchY;        // Logarithmic: stretchLog's y, (l/l0 - 1) / (l/l0 + 1)
-  // The stiffness product's blocks kt I + (ka - kt) n n^T (in single precision, or with the
-  // product split into gather, vectorised blocks and scatter: measured no faster):
-  std::vector<double> m_transverse;   // kt = max(0, f / l), the PSD-clamped geometric part
-  std::vector<double> m_axialExcess;  // ka - kt, ka = df / dl [mN/mm]
+  // The stiffness product's blocks kt I + (ka - kt) n n^T (in single precision, with the
+  // product split into gather, vectorised blocks and scatter, or with the force pass blocked
+  // to stay in cache: measured no faster than in double, whole):
+  std::vector<double> m_transverse;    // kt = max(0, f / l), the PSD-clamped geometric part
+  std::vector<double> m_axialExcess;   // ka - kt, ka = df / dl [mN/mm]
+  std::vector<Double4> m_blocks;       // (n, kt) per spring, the product's operand
+  std::vector<Double4> m_in4, m_out4;  // #nodes: the product's padded u and y
   SpringLaw m_law = SpringLaw::Hooke;
   std::vector<int> m_ownerOffsets;  // #nodes + 1: springs [o[i], o[i+1]) have first node i
   std::vector<int> m_nodeSpringOffsets, m_nodeSprings;  // CSR: the springs at each node
