@@ -40,6 +40,8 @@ std::string scoreText(const data::SessionInfo& s) {
 
 json sessionJson(const data::SessionInfo& s) {
   return {{"id", s.id},
+          {"uuid", s.uuid},
+          {"station", s.station},
           {"trainee", s.trainee},
           {"scenario", s.scenario},
           {"organ", s.organ},

@@ -117,8 +117,33 @@ std::string samplesRebuildSql() {
          " FROM samples;\nDROP TABLE samples;\nALTER TABLE samples_v5 RENAME TO samples;\n";
 }
 
+// 128 random bits with the version (4) and variant (10xx) set, as 8-4-4-4-12 hex digits.
+const char* const kUuidSql =
+    "lower(hex(randomblob(4)) || '-' || hex(randomblob(2)) || '-4' || "
+    "substr(hex(randomblob(2)), 2) || '-' || substr('89ab', 1 + (abs(random()) % 4), 1) || "
+    "substr(hex(randomblob(2)), 2) || '-' || hex(randomblob(6)))";
+
+// A session keeps the station that recorded it even if its file moves: a centre server tells
+// stations apart by it, and the uuid names the session across all of them.
+std::string schemaV6Sql() {
+  return std::string(R"sql(
+CREATE TABLE station (
+  only_row INTEGER PRIMARY KEY CHECK (only_row = 1),
+  id TEXT NOT NULL
+);
+INSERT INTO station (only_row, id) VALUES (1, )sql") +
+         kUuidSql + R"sql();
+ALTER TABLE sessions ADD COLUMN uuid TEXT;
+ALTER TABLE sessions ADD COLUMN station_id TEXT;
+UPDATE sessions SET uuid = )sql" +
+         kUuidSql + R"sql(, station_id = (SELECT id FROM station);
+CREATE UNIQUE INDEX sessions_by_uuid ON sessions (uuid);
+)sql";
+}
+
 std::string migrationSql(int version) {
   if (version == 5) return samplesRebuildSql();
+  if (version == 6) return schemaV6Sql();
   std::string sql = version == 1 ? schemaV1Sql() : version == 2 ? schemaV2Sql() : "";
   if (version == 1) return sql;  // version 1's columns are in its table verbatim
   // A column added later may not be NOT NULL without a default: the old rows get 0 or NULL.

@@ -202,6 +202,11 @@ const std::string& SessionStore::path() const noexcept {
   return m_impl->db.path();
 }
 
+std::string SessionStore::stationId() const {
+  SqliteStatement query(m_impl->db, "SELECT id FROM station");
+  return query.step() ? query.columnText(0) : std::string();
+}
+
 int SessionStore::interruptedAtOpen() const noexcept {
   return m_impl->interrupted;
 }
@@ -236,10 +241,12 @@ std::int64_t SessionStore::beginSession(const SessionStart& start) {
         start.scenarioJson);
   }
   const ProcessIdentity owner = ProcessIdentity::current();
-  SqliteStatement insert(db,
-                         "INSERT INTO sessions (trainee_id, scenario_id, organ_id, device, "
-                         "app_version, parameters, started, status, owner_pid, owner_start, "
-                         "owner_boot) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, 'running', ?8, ?9, ?10)");
+  SqliteStatement insert(db, std::string("INSERT INTO sessions (trainee_id, scenario_id, organ_id, "
+                                         "device, app_version, parameters, started, status, "
+                                         "owner_pid, owner_start, owner_boot, uuid, station_id) "
+                                         "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, 'running', ?8, ?9, "
+                                         "?10, ") +
+                                 kUuidSql + ", (SELECT id FROM station))");
   insert.bind(1, trainee);
   if (scenario) {
     insert.bind(2, *scenario);
@@ -348,7 +355,8 @@ namespace {
 constexpr const char* kSessionSelect =
     "SELECT s.id, t.name, coalesce(sc.name, ''), o.name, s.device, s.app_version, s.status, "
     "s.started, coalesce(s.ended, ''), s.sample_count, s.score, coalesce(sc.definition, ''), "
-    "o.parameters, s.parameters FROM sessions s JOIN trainees t ON t.id = s.trainee_id "
+    "o.parameters, s.parameters, s.uuid, s.station_id FROM sessions s "
+    "JOIN trainees t ON t.id = s.trainee_id "
     "JOIN organs o ON o.id = s.organ_id LEFT JOIN scenarios sc ON sc.id = s.scenario_id ";
 
 SessionInfo readSession(const SqliteStatement& row) {
@@ -367,6 +375,8 @@ SessionInfo readSession(const SqliteStatement& row) {
   s.scenarioJson = row.columnText(11);
   s.organJson = row.columnText(12);
   s.parametersJson = row.columnText(13);
+  s.uuid = row.columnText(14);
+  s.station = row.columnText(15);
   return s;
 }
 

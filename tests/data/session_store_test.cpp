@@ -13,6 +13,8 @@
 #include <cmath>
 #include <cstdlib>
 #include <limits>
+#include <regex>
+#include <set>
 #include <vector>
 
 #include "../../data/src/schema.h"
@@ -83,7 +85,7 @@ TEST(SessionStore, MigratesAnEmptyFileToTheCurrentSchema) {
   }
   RawDb db(path);
   EXPECT_EQ(db.integer("PRAGMA user_version"), SessionStore::schemaVersion());
-  EXPECT_EQ(SessionStore::schemaVersion(), 5);
+  EXPECT_EQ(SessionStore::schemaVersion(), 6);
   EXPECT_EQ(db.text("PRAGMA journal_mode"), "wal");
   for (const char* table :
        {"trainees", "organs", "scenarios", "sessions", "samples", "events", "metrics"}) {
@@ -203,7 +205,7 @@ TEST(SessionStore, MigratesAVersion4DatabaseToSamplesKeyedByTool) {
   SessionStore store(path);
   {
     RawDb db(path);
-    EXPECT_EQ(db.integer("PRAGMA user_version"), 5);
+    EXPECT_EQ(db.integer("PRAGMA user_version"), SessionStore::schemaVersion());
     EXPECT_EQ(sampleColumnsOf(db), describedColumns(5));
     EXPECT_NE(db.text("SELECT sql FROM sqlite_master WHERE name = 'samples'")
                   .find("PRIMARY KEY (session_id, tick, tool)"),
@@ -228,6 +230,64 @@ TEST(SessionStore, MigratesAVersion4DatabaseToSamplesKeyedByTool) {
   EXPECT_EQ(after[1].hand, 0);
   EXPECT_EQ(after[2].hand, 1);
   EXPECT_EQ(after[2].force_mN[0], 9.0);
+}
+
+bool isUuidV4(const std::string& s) {
+  static const std::regex uuid(
+      "^[0-9a-f]{8}-[0-9a-f]{4}-4[0-9a-f]{3}-[89ab][0-9a-f]{3}-[0-9a-f]{12}$");
+  return std::regex_match(s, uuid);
+}
+
+// Every session gets a global identity: a random UUID and the id of the station (the database)
+// that recorded it, which a centre server tells sessions and stations apart by.
+TEST(SessionStore, GivesEverySessionAUuidAndTheStationsId) {
+  TempDir dir;
+  SessionStore store(dir.file("station.db"));
+  const std::string station = store.stationId();
+  EXPECT_TRUE(isUuidV4(station)) << station;
+  std::set<std::string> uuids;
+  for (int k = 0; k < 50; ++k) {
+    const SessionInfo info = store.session(store.beginSession(sessionStart("Ada")));
+    EXPECT_TRUE(isUuidV4(info.uuid)) << info.uuid;
+    EXPECT_EQ(info.station, station);
+    uuids.insert(info.uuid);
+  }
+  EXPECT_EQ(uuids.size(), 50u);
+  // Another station's database draws another id; reopening keeps this one's.
+  EXPECT_NE(SessionStore(dir.file("other.db")).stationId(), station);
+  EXPECT_EQ(SessionStore(dir.file("station.db")).stationId(), station);
+}
+
+// A version-5 file's sessions are given distinct UUIDs and the station's id, and a second
+// uuid like another's is refused.
+TEST(SessionStore, MigratesAVersion5DatabaseGivingItsSessionsUuids) {
+  TempDir dir;
+  const std::string path = dir.file("v5.db");
+  {
+    RawDb db(path);
+    for (int version = 1; version <= 5; ++version) db.exec(migrationSql(version));
+    db.exec("PRAGMA user_version = 5");
+    insertCompletedSession(db);
+    db.exec(
+        "INSERT INTO sessions (id, trainee_id, organ_id, device, app_version, parameters, "
+        "started, status) VALUES (2, 1, 1, 'touch', '0.1.0', '{}', '2025-01-03T00:00:00Z', "
+        "'interrupted')");
+    EXPECT_FALSE(hasColumn(db, "sessions", "uuid"));
+  }
+  SessionStore store(path);
+  const std::vector<SessionInfo> sessions = store.sessions();
+  ASSERT_EQ(sessions.size(), 2u);
+  EXPECT_TRUE(isUuidV4(sessions[0].uuid)) << sessions[0].uuid;
+  EXPECT_TRUE(isUuidV4(sessions[1].uuid)) << sessions[1].uuid;
+  EXPECT_NE(sessions[0].uuid, sessions[1].uuid);
+  EXPECT_EQ(sessions[0].station, store.stationId());
+  EXPECT_EQ(sessions[1].station, store.stationId());
+  RawDb db(path);
+  EXPECT_EQ(db.integer("PRAGMA user_version"), 6);
+  EXPECT_EQ(db.text("PRAGMA integrity_check"), "ok");
+  EXPECT_THROW(db.exec("UPDATE sessions SET uuid = (SELECT uuid FROM sessions WHERE id = 1) "
+                       "WHERE id = 2"),
+               std::runtime_error);
 }
 
 TEST(SessionStore, MigratesAVersion1DatabaseKeepingItsRows) {

@@ -51,6 +51,10 @@ struct SessionInfo {
   std::string scenarioJson;
   std::string organJson;
   std::string parametersJson;
+  // The session's global identity: a random UUID, and the id of the station (the database)
+  // that recorded it.
+  std::string uuid;
+  std::string station;
 };
 
 struct SessionEvent {
@@ -84,6 +88,8 @@ class SessionStore {
   SessionStore& operator=(const SessionStore&) = delete;
 
   const std::string& path() const noexcept;
+  // This station's id: a UUID the database drew when it was created (or migrated to version 6).
+  std::string stationId() const;
   int interruptedAtOpen() const noexcept;  // sessions this open marked interrupted
   // Samples this open merged from spill files left beside the database, and why a spill that
   // is left could not be merged (empty if none).
