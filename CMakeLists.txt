@@ -49,6 +49,7 @@ add_subdirectory(core)
 add_subdirectory(haptics)
 add_subdirectory(organs)
 add_subdirectory(data)
+add_subdirectory(centre)
 add_subdirectory(ui)
 add_subdirectory(app)
 

@@ -54,6 +54,13 @@ palpa_test(palpa_data_tests data/session_store_test.cpp data/recorder_test.cpp
 target_link_libraries(palpa_data_tests PRIVATE SQLite::SQLite3)
 target_sources(palpa_data_tests PRIVATE data/sample_spill_test.cpp)
 
+# The centre database against a real PostgreSQL server, started per suite in a temporary
+# folder (tests/support/postgres_server.h). The samples test reads data's kSampleFields.
+set(PALPA_TEST_LIBS palpa_centre)
+palpa_test(palpa_centre_tests centre/centre_schema_test.cpp support/postgres_server.cpp)
+target_include_directories(palpa_centre_tests PRIVATE ${PROJECT_SOURCE_DIR}/data/include)
+target_link_libraries(palpa_centre_tests PRIVATE PkgConfig::PQXX PkgConfig::PQ)
+
 set(PALPA_TEST_LIBS palpa_organs)
 palpa_test(palpa_organs_tests organs/mesh_loader_test.cpp organs/surface_on_shared_meshes_test.cpp
   organs/procedural_organs_test.cpp organs/mesh_repair_test.cpp organs/two_hands_test.cpp)

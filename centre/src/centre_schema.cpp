@@ -1,0 +1,177 @@
+#include <string>
+
+#include "palpa/centre/centre_schema.h"
+#include "palpa/data/sample_fields.h"
+
+namespace palpa::centre {
+
+namespace {
+
+// Units as in the stations' SQLite schema: lengths in mm, forces in mN, torques in mN*mm,
+// times in s unless the name says otherwise. A session is keyed by the UUID its station gave
+// it, so uploads from many stations never collide and a retried upload finds its rows. The
+// organ and scenario are kept as snapshots (name and JSON as recorded), since the station's
+// catalog may change after the session. Timestamps are TIMESTAMPTZ: stations in other time
+// zones still compare.
+const char* tablesV1Sql() {
+  return R"sql(
+CREATE TABLE schema_version (
+  version INTEGER NOT NULL
+);
+INSERT INTO schema_version (version) VALUES (0);
+CREATE TABLE stations (
+  id TEXT PRIMARY KEY,
+  name TEXT
+);
+-- Which login role uploads as which station: row-level security compares a session's
+-- station_id with the one mapped here to current_user, so a station cannot claim to be
+-- another by setting a variable. Only the migrating owner writes it.
+CREATE TABLE station_logins (
+  login TEXT PRIMARY KEY,
+  station_id TEXT NOT NULL REFERENCES stations(id)
+);
+CREATE TABLE trainees (
+  id BIGSERIAL PRIMARY KEY,
+  name TEXT NOT NULL UNIQUE,
+  created TIMESTAMPTZ NOT NULL DEFAULT now()
+);
+CREATE TABLE sessions (
+  uuid UUID PRIMARY KEY,
+  station_id TEXT NOT NULL REFERENCES stations(id),
+  trainee_id BIGINT NOT NULL REFERENCES trainees(id),
+  organ_name TEXT NOT NULL,
+  organ_parameters JSONB NOT NULL,
+  scenario_name TEXT,
+  scenario_definition JSONB,
+  device TEXT NOT NULL,
+  app_version TEXT NOT NULL,
+  parameters JSONB NOT NULL,
+  started TIMESTAMPTZ NOT NULL,
+  ended TIMESTAMPTZ,
+  status TEXT NOT NULL CHECK (status IN ('running', 'completed', 'interrupted', 'failed')),
+  sample_count BIGINT NOT NULL DEFAULT 0,
+  score DOUBLE PRECISION CHECK (score IS NULL OR (score >= 0 AND score <= 100)),
+  breakdown JSONB,
+  scored_at TIMESTAMPTZ,
+  -- A scoring worker's lease: the session is its until claimed_until, then anyone's again.
+  claimed_by TEXT,
+  claimed_until TIMESTAMPTZ
+);
+CREATE INDEX sessions_by_trainee ON sessions (trainee_id, started);
+CREATE INDEX sessions_by_station ON sessions (station_id, started);
+CREATE INDEX sessions_unscored ON sessions (started) WHERE score IS NULL;
+)sql";
+}
+
+// The samples table from kSampleFields, every column of the latest SQLite version in its
+// order (tick and tool among them), so the two cannot drift. Integer columns are BIGINT NOT
+// NULL (unsigned bits kept through the int64 cast, as in SQLite), Real ones DOUBLE PRECISION
+// and nullable: the station stores NaN as NULL and uploads it so. Names are unquoted, so
+// PostgreSQL folds them to lower case (fx_mN is fx_mn); unquoted queries find them either way.
+std::string samplesSql() {
+  std::string sql =
+      "CREATE TABLE samples (\n"
+      "  session_uuid UUID NOT NULL REFERENCES sessions(uuid) ON DELETE CASCADE,\n";
+  for (const data::SampleField& field : data::kSampleFields) {
+    sql += std::string("  ") + field.column +
+           (field.kind == data::SampleKind::Real ? " DOUBLE PRECISION" : " BIGINT NOT NULL") +
+           ",\n";
+  }
+  sql += "  PRIMARY KEY (session_uuid, tick, tool)\n);\n";
+  return sql;
+}
+
+const char* eventsMetricsV1Sql() {
+  return R"sql(
+CREATE TABLE events (
+  session_uuid UUID NOT NULL REFERENCES sessions(uuid) ON DELETE CASCADE,
+  t_us BIGINT NOT NULL,
+  kind TEXT NOT NULL,
+  detail TEXT NOT NULL DEFAULT ''
+);
+CREATE INDEX events_by_session ON events (session_uuid, t_us);
+CREATE TABLE metrics (
+  session_uuid UUID NOT NULL REFERENCES sessions(uuid) ON DELETE CASCADE,
+  name TEXT NOT NULL,
+  value DOUBLE PRECISION,
+  unit TEXT NOT NULL DEFAULT '',
+  UNIQUE (session_uuid, name)
+);
+)sql";
+}
+
+// Group roles (NOLOGIN): a station's, an instructor's or a worker's login is made a member of
+// one. Roles belong to the whole cluster, so they are created only when absent (another
+// database of the cluster may have made them); the grants are this database's.
+// - palpa_station uploads: INSERT on the session tables, SELECT on what the sync reads back
+//   (the stations, the trainees to find an id by name, its own sessions and their rows to
+//   see what is already there). Row-level security limits it to the sessions whose
+//   station_id is its login's in station_logins, and their samples, events and metrics.
+// - palpa_instructor reads everything.
+// - palpa_worker reads everything and writes only a session's score and its lease.
+// The owner (the migrating role) is not subject to the policies.
+const char* rolesV1Sql() {
+  return R"sql(
+DO $$
+DECLARE
+  r TEXT;
+BEGIN
+  FOREACH r IN ARRAY ARRAY['palpa_station', 'palpa_instructor', 'palpa_worker'] LOOP
+    IF NOT EXISTS (SELECT 1 FROM pg_roles WHERE rolname = r) THEN
+      BEGIN
+        EXECUTE format('CREATE ROLE %I NOLOGIN', r);
+      EXCEPTION WHEN duplicate_object THEN
+        NULL;  -- created meanwhile by another database's migration
+      END;
+    END IF;
+  END LOOP;
+END
+$$;
+
+GRANT USAGE ON SCHEMA public TO palpa_station, palpa_instructor, palpa_worker;
+
+GRANT SELECT, INSERT ON stations, trainees, sessions, samples, events, metrics TO palpa_station;
+GRANT SELECT ON station_logins TO palpa_station;
+GRANT USAGE ON SEQUENCE trainees_id_seq TO palpa_station;
+
+GRANT SELECT ON ALL TABLES IN SCHEMA public TO palpa_instructor, palpa_worker;
+GRANT UPDATE (score, breakdown, scored_at, claimed_by, claimed_until) ON sessions
+  TO palpa_worker;
+
+ALTER TABLE sessions ENABLE ROW LEVEL SECURITY;
+CREATE POLICY station_own ON sessions TO palpa_station
+  USING (station_id = (SELECT l.station_id FROM station_logins l WHERE l.login = current_user))
+  WITH CHECK (station_id = (SELECT l.station_id FROM station_logins l
+                            WHERE l.login = current_user));
+CREATE POLICY readers ON sessions FOR SELECT TO palpa_instructor, palpa_worker USING (true);
+CREATE POLICY worker_scores ON sessions FOR UPDATE TO palpa_worker USING (true) WITH CHECK (true);
+)sql";
+}
+
+// A station's rows of samples, events and metrics: those of a session it can see, which the
+// sessions' own policy limits to its own.
+std::string childPoliciesSql() {
+  std::string sql;
+  for (const char* table : {"samples", "events", "metrics"}) {
+    const std::string t = table;
+    const std::string own = "EXISTS (SELECT 1 FROM sessions s WHERE s.uuid = session_uuid)";
+    sql += "ALTER TABLE " + t + " ENABLE ROW LEVEL SECURITY;\n";
+    sql += "CREATE POLICY station_own ON " + t + " TO palpa_station USING (" + own +
+           ") WITH CHECK (" + own + ");\n";
+    sql += "CREATE POLICY readers ON " + t +
+           " FOR SELECT TO palpa_instructor, palpa_worker USING (true);\n";
+  }
+  return sql;
+}
+
+}  // namespace
+
+std::string centreMigrationSql(int version) {
+  if (version == 1) {
+    return std::string(tablesV1Sql()) + samplesSql() + eventsMetricsV1Sql() + rolesV1Sql() +
+           childPoliciesSql();
+  }
+  return {};
+}
+
+}  // namespace palpa::centre
