@@ -6,9 +6,10 @@ pkg_check_modules(PQ REQUIRED IMPORTED_TARGET GLOBAL libpq)
 add_library(palpa_centre
   src/centre_db.cpp
   src/centre_schema.cpp
+  src/session_upload.cpp
+  src/station_sync.cpp
 )
 target_include_directories(palpa_centre PUBLIC include)
-# The samples table is generated from data's kSampleFields, a header-only list, so the two
-# databases cannot drift; only that header is used, not palpa_data (nor SQLite).
-target_include_directories(palpa_centre PRIVATE ${PROJECT_SOURCE_DIR}/data/include)
-target_link_libraries(palpa_centre PUBLIC palpa_core PRIVATE PkgConfig::PQXX PkgConfig::PQ)
+# The samples table is generated from data's kSampleFields, so the two databases cannot drift;
+# sync reads the station's sessions through data's SessionStore (its SQLite stays private).
+target_link_libraries(palpa_centre PUBLIC palpa_data palpa_core PRIVATE PkgConfig::PQXX PkgConfig::PQ)

@@ -1,0 +1,54 @@
+#pragma once
+
+// Sending one station session to the centre server: everything about it in one transaction,
+// its samples by COPY, so that the server has it whole or not at all.
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "palpa/core/servo_sample.h"
+#include "palpa/data/session_store.h"
+
+namespace palpa::centre {
+
+// A session as the station recorded it: what the server stores of it.
+struct SessionUpload {
+  data::SessionInfo info;  // its uuid, station, trainee, organ and scenario snapshots, ...
+  std::vector<core::ServoSample> samples;
+  std::vector<data::SessionEvent> events;
+  std::vector<data::Metric> metrics;
+  std::string breakdownJson;  // empty if unscored
+};
+
+enum class UploadStatus {
+  Sent,          // this call stored it
+  AlreadyThere,  // the server had it (another sync's, maybe one running at the same time)
+};
+
+// One libpq connection for uploads. The password comes from libpq's own means (~/.pgpass,
+// PGPASSFILE, PGPASSWORD), as for CentreDb. Throws palpa::LoadError naming the server's URL
+// without password and what failed; a failed upload is rolled back whole.
+class SessionUploader {
+ public:
+  explicit SessionUploader(const std::string& url);
+  ~SessionUploader();
+  SessionUploader(const SessionUploader&) = delete;
+  SessionUploader& operator=(const SessionUploader&) = delete;
+
+  bool has(const std::string& uuid);
+  UploadStatus upload(const SessionUpload& session);
+
+ private:
+  struct Connection;
+  std::string m_url;
+  std::unique_ptr<Connection> m_connection;
+};
+
+// The COPY text format's escaping of one field: backslash, tab, newline and carriage return.
+void appendCopyText(std::string& out, const std::string& text);
+// One sample's COPY line (session uuid, then kSampleFields' columns, tab-separated, ending in a
+// newline), appended to `out`: integers exact, doubles in their shortest exact form, NaN as
+// NULL (\N, as the station stores it), infinities as PostgreSQL spells them.
+void appendSampleLine(std::string& out, const std::string& uuid, const core::ServoSample& s);
+
+}  // namespace palpa::centre

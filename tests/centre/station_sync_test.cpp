@@ -1,0 +1,235 @@
+// palpa sync against a real PostgreSQL server: every finished session sent once with its
+// samples bit for bit, nothing the second time; a sync killed (kill -9) in the middle of a
+// session's COPY leaves nothing of it and the rerun sends it whole; a stopped server is an
+// error naming it, and the rerun after it comes back completes.
+#include "palpa/centre/station_sync.h"
+
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <memory>
+#include <pqxx/pqxx>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "../data/store_test_support.h"
+#include "palpa/centre/centre_schema.h"
+#include "palpa/centre/session_upload.h"
+#include "palpa/core/load_error.h"
+#include "palpa/data/sample_fields.h"
+#include "postgres_server.h"
+
+namespace palpa::centre {
+namespace {
+
+using data::SessionInfo;
+using data::SessionStore;
+using data::test::sampleAt;
+using data::test::sessionStart;
+using data::test::TempDir;
+using test::PostgresServer;
+
+class StationSyncTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() { s_server = std::make_unique<PostgresServer>(); }
+  static void TearDownTestSuite() { s_server.reset(); }
+
+  void SetUp() override {
+    ASSERT_NE(s_server, nullptr);
+    if (!s_server->running()) s_server->start();
+    const ::testing::TestInfo* info = ::testing::UnitTest::GetInstance()->current_test_info();
+    m_database = "s_";
+    for (char c : std::string(info->name())) m_database += static_cast<char>(std::tolower(c));
+    {
+      pqxx::connection admin(s_server->url());
+      pqxx::nontransaction n(admin);
+      n.exec0("DROP DATABASE IF EXISTS " + m_database);
+      n.exec0("CREATE DATABASE " + m_database);
+    }
+    CentreDb(url()).migrate();
+  }
+
+  std::string url() const { return s_server->url(m_database); }
+
+  // A finished session of `trainee` with `samples` samples, two events, a metric and a score.
+  static std::int64_t recordSession(SessionStore& store, const std::string& trainee,
+                                    std::uint64_t samples, const std::string& status) {
+    const std::int64_t id = store.beginSession(sessionStart(trainee));
+    std::vector<core::ServoSample> batch;
+    for (std::uint64_t k = 0; k < samples; ++k) {
+      batch.push_back(sampleAt(k));
+      if (batch.size() == 10000 || k + 1 == samples) {
+        store.appendSamples(id, batch);
+        batch.clear();
+      }
+    }
+    const data::SessionEvent events[] = {{1000, "grasp_start", "grasp 1 at (0, 0, 45) mm"},
+                                         {2000, "slip", "tab\there, newline\nthere, back\\slash"}};
+    store.addEvents(id, events);
+    const data::Metric metrics[] = {{"peak_force_N", 1.2345678901234567, "N"}};
+    store.writeScore(id, metrics, 87.65432109876543, R"({"items":[]})");
+    store.endSession(id, status);
+    return id;
+  }
+
+  std::int64_t count(const std::string& sql) {
+    pqxx::connection c(url());
+    pqxx::nontransaction n(c);
+    return n.exec1(sql)[0].as<std::int64_t>();
+  }
+
+  static std::unique_ptr<PostgresServer> s_server;
+  std::string m_database;
+};
+
+std::unique_ptr<PostgresServer> StationSyncTest::s_server;
+
+TEST_F(StationSyncTest, SendsEveryFinishedSessionOnceWithItsSamplesBitForBit) {
+  TempDir dir;
+  SessionStore store(dir.file("station.db"));
+  const std::string hostile = "O'Brien\"); DROP TABLE sessions;-- \xc3\xa9\xe2\x9c\x93";
+  recordSession(store, "Ada", 3000, "completed");
+  const std::int64_t second = recordSession(store, hostile, 1500, "interrupted");
+  store.beginSession(sessionStart("Grace"));  // still running: not sent
+  SessionUploader server(url());
+  const SyncReport first = syncStation(store, server);
+  EXPECT_EQ(first.sent, 2);
+  EXPECT_EQ(first.alreadyThere, 0);
+  EXPECT_EQ(first.stillRunning, 1);
+  EXPECT_EQ(first.samples, 4500u);
+  const SyncReport again = syncStation(store, server);
+  EXPECT_EQ(again.sent, 0);
+  EXPECT_EQ(again.alreadyThere, 2);
+  EXPECT_EQ(again.samples, 0u);
+
+  EXPECT_EQ(count("SELECT count(*) FROM sessions"), 2);
+  EXPECT_EQ(count("SELECT count(*) FROM samples"), 4500);
+  EXPECT_EQ(count("SELECT count(*) FROM events"), 4);
+  const SessionInfo local = store.session(second);
+  pqxx::connection c(url());
+  pqxx::nontransaction n(c);
+  const pqxx::row row = n.exec_params1(
+      "SELECT t.name, s.station_id, s.status, s.sample_count, s.score, s.organ_name, "
+      "s.scenario_name FROM sessions s JOIN trainees t ON t.id = s.trainee_id WHERE s.uuid = $1",
+      local.uuid);
+  EXPECT_EQ(row[0].as<std::string>(), hostile);
+  EXPECT_EQ(row[1].as<std::string>(), store.stationId());
+  EXPECT_EQ(row[2].as<std::string>(), "interrupted");
+  EXPECT_EQ(row[3].as<std::int64_t>(), 1500);
+  EXPECT_EQ(row[4].as<double>(), 87.65432109876543);
+  EXPECT_EQ(row[5].as<std::string>(), "liver");
+  EXPECT_EQ(row[6].as<std::string>(), "lift the lobe");
+  EXPECT_EQ(n.exec_params1("SELECT detail FROM events WHERE session_uuid = $1 AND kind = 'slip'",
+                           local.uuid)[0]
+                .as<std::string>(),
+            "tab\there, newline\nthere, back\\slash");
+  // Every column of every sample, compared bit for bit with what the station recorded.
+  const std::vector<core::ServoSample> recorded = store.samples(second);
+  const pqxx::result rows =
+      n.exec_params("SELECT " + data::sampleColumnList() +
+                        " FROM samples WHERE session_uuid = $1 ORDER BY tick, tool",
+                    local.uuid);
+  ASSERT_EQ(rows.size(), recorded.size());
+  int mismatches = 0;
+  for (std::size_t k = 0; k < recorded.size(); ++k) {
+    data::visitSample(recorded[k], [&](int column, auto value) {
+      const pqxx::field f = rows[k][column];
+      if constexpr (std::is_same_v<decltype(value), double>) {
+        const double stored = f.is_null() ? std::nan("") : f.as<double>();
+        const bool same =
+            std::isnan(value) ? f.is_null() : std::memcmp(&value, &stored, sizeof value) == 0;
+        mismatches += same ? 0 : 1;
+      } else {
+        mismatches += f.as<std::int64_t>() == value ? 0 : 1;
+      }
+    });
+  }
+  EXPECT_EQ(mismatches, 0);
+}
+
+// kill -9 of a sync while the server is taking a session's samples: the session's
+// transaction never commits, so none of it is there, and the rerun sends it whole.
+TEST_F(StationSyncTest, ASyncKilledMidCopyLeavesNothingAndTheRerunCompletesIt) {
+  TempDir dir;
+  const std::string path = dir.file("station.db");
+  {
+    SessionStore store(path);
+    recordSession(store, "Ada", 400000, "completed");
+  }
+  const pid_t child = fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) {
+    try {
+      SessionStore store(path);
+      SessionUploader server(url());
+      syncStation(store, server);
+    } catch (...) {
+    }
+    _exit(0);
+  }
+  // Wait until the child's COPY is under way, then kill it without warning.
+  bool copying = false;
+  pqxx::connection watcher(s_server->url());
+  for (int k = 0; k < 3000 && !copying; ++k) {
+    pqxx::nontransaction n(watcher);
+    copying = n.exec(
+                   "SELECT 1 FROM pg_stat_activity WHERE query LIKE 'COPY samples%' AND "
+                   "state = 'active'")
+                  .size() > 0;
+    if (!copying) std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  }
+  kill(child, SIGKILL);
+  int status = 0;
+  waitpid(child, &status, 0);
+  ASSERT_TRUE(copying) << "the sync finished before it could be killed mid-COPY";
+  ASSERT_TRUE(WIFSIGNALED(status));
+  // The server notices the dead client and rolls its transaction back.
+  for (int k = 0; k < 500 && count("SELECT count(*) FROM pg_stat_activity WHERE query LIKE "
+                                   "'COPY samples%'") > 0;
+       ++k) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  EXPECT_EQ(count("SELECT count(*) FROM sessions"), 0);
+  EXPECT_EQ(count("SELECT count(*) FROM samples"), 0);
+  SessionStore store(path);
+  SessionUploader server(url());
+  const SyncReport rerun = syncStation(store, server);
+  EXPECT_EQ(rerun.sent, 1);
+  EXPECT_EQ(count("SELECT count(*) FROM sessions"), 1);
+  EXPECT_EQ(count("SELECT count(*) FROM samples"), 400000);
+}
+
+TEST_F(StationSyncTest, AStoppedServerIsAnErrorNamingItAndTheRerunCompletes) {
+  TempDir dir;
+  SessionStore store(dir.file("station.db"));
+  recordSession(store, "Ada", 100, "completed");
+  s_server->stop();
+  try {
+    SessionUploader server(url());
+    ADD_FAILURE() << "connected to a stopped server";
+  } catch (const LoadError& e) {
+    const std::string message = e.what();
+    EXPECT_NE(message.find("cannot connect to the centre server"), std::string::npos) << message;
+    EXPECT_NE(message.find(m_database), std::string::npos) << message;
+  }
+  // A connection that was up when the server went: the upload fails cleanly too.
+  s_server->start();
+  {
+    SessionUploader server(url());
+    s_server->stop();
+    EXPECT_THROW(syncStation(store, server), LoadError);
+  }
+  s_server->start();
+  SessionUploader server(url());
+  EXPECT_EQ(syncStation(store, server).sent, 1);
+  EXPECT_EQ(count("SELECT count(*) FROM samples"), 100);
+}
+
+}  // namespace
+}  // namespace palpa::centre
