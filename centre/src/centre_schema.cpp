@@ -37,6 +37,9 @@ CREATE TABLE trainees (
 );
 CREATE TABLE sessions (
   uuid UUID PRIMARY KEY,
+  -- The centre's own short number for a session, as a station's database numbers its own:
+  -- what listings print and --session takes beside the uuid.
+  id BIGSERIAL UNIQUE,
   station_id TEXT NOT NULL REFERENCES stations(id),
   trainee_id BIGINT NOT NULL REFERENCES trainees(id),
   organ_name TEXT NOT NULL,
@@ -132,7 +135,7 @@ GRANT USAGE ON SCHEMA public TO palpa_station, palpa_instructor, palpa_worker;
 
 GRANT SELECT, INSERT ON stations, trainees, sessions, samples, events, metrics TO palpa_station;
 GRANT SELECT ON station_logins TO palpa_station;
-GRANT USAGE ON SEQUENCE trainees_id_seq TO palpa_station;
+GRANT USAGE ON SEQUENCE trainees_id_seq, sessions_id_seq TO palpa_station;
 
 GRANT SELECT ON ALL TABLES IN SCHEMA public TO palpa_instructor, palpa_worker;
 GRANT UPDATE (score, breakdown, scored_at, claimed_by, claimed_until) ON sessions
