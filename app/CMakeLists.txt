@@ -25,10 +25,11 @@ add_executable(palpa
   session_view.cpp
   sessions_command.cpp
   simulate_command.cpp
+  sync_command.cpp
   task_view.cpp
   train_command.cpp
   view_options.cpp
 )
-target_link_libraries(palpa PRIVATE palpa_core palpa_haptics palpa_organs palpa_data palpa_ui palpa_bench CLI11::CLI11
+target_link_libraries(palpa PRIVATE palpa_core palpa_haptics palpa_organs palpa_data palpa_centre palpa_ui palpa_bench CLI11::CLI11
                                     nlohmann_json::nlohmann_json)
 target_compile_definitions(palpa PRIVATE PALPA_VERSION="${PROJECT_VERSION}")

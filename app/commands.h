@@ -18,5 +18,6 @@ Action addSessionsCommands(CLI::App& app);
 Action addTrainCommand(CLI::App& app);
 Action addReviewCommand(CLI::App& app);
 Action addBenchCommand(CLI::App& app);
+Action addSyncCommand(CLI::App& app);
 
 }  // namespace palpa::app

@@ -24,6 +24,8 @@ int main(int argc, char** argv) {
   commands.emplace_back(app.get_subcommand("review"), review);
   const palpa::app::Action bench = palpa::app::addBenchCommand(app);
   commands.emplace_back(app.get_subcommand("bench"), bench);
+  const palpa::app::Action sync = palpa::app::addSyncCommand(app);
+  commands.emplace_back(app.get_subcommand("sync"), sync);
   const palpa::app::Action lists = palpa::app::addSessionsCommands(app);
   for (const char* name : {"sessions", "trainees", "report", "samples"}) {
     commands.emplace_back(app.get_subcommand(name), lists);

@@ -60,6 +60,17 @@ bool hasPassword(const std::string& url) {
 
 }  // namespace
 
+std::string oneLine(const std::string& text) {
+  std::string line;
+  for (const char c : text) {
+    const bool space = c == '\n' || c == '\t' || c == ' ' || c == '\r';
+    if (space && (line.empty() || line.back() == ' ')) continue;
+    line += space ? ' ' : c;
+  }
+  while (!line.empty() && line.back() == ' ') line.pop_back();
+  return line;
+}
+
 std::string redactedUrl(const std::string& url) {
   const std::size_t scheme = url.find("://");
   if (scheme == std::string::npos) return withoutParameter(url, "password", false);
@@ -90,7 +101,7 @@ CentreDb::CentreDb(const std::string& url) : m_url(redactedUrl(url)) {
   try {
     m_connection = std::make_unique<Connection>(url);
   } catch (const std::exception& e) {
-    throw LoadError(m_url, 0, std::string("cannot connect to the centre database: ") + e.what());
+    throw LoadError(m_url, 0, "cannot connect to the centre database: " + oneLine(e.what()));
   }
 }
 

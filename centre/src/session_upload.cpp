@@ -152,11 +152,8 @@ SessionUploader::SessionUploader(const std::string& url) : m_url(redactedUrl(url
   PGconn* conn = PQconnectdb(url.c_str());
   m_connection = std::make_unique<Connection>(conn);
   if (conn == nullptr || PQstatus(conn) != CONNECTION_OK) {
-    std::string message = conn != nullptr ? PQerrorMessage(conn) : "out of memory";
-    while (!message.empty() && (message.back() == '\n' || message.back() == ' ')) {
-      message.pop_back();
-    }
-    throw LoadError(m_url, 0, "cannot connect to the centre server: " + message);
+    const std::string message = conn != nullptr ? PQerrorMessage(conn) : "out of memory";
+    throw LoadError(m_url, 0, "cannot connect to the centre server: " + oneLine(message));
   }
 }
 

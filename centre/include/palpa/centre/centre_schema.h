@@ -19,6 +19,9 @@ std::string centreMigrationSql(int version);
 // `url` without its password (user:password@ in a URL, password=... in a URL's query or in a
 // key=value string), for error messages and logs.
 std::string redactedUrl(const std::string& url);
+// `text` on one line: each run of newlines, tabs and spaces as one space, none at the ends
+// (libpq's messages span lines: "...failed: ...\n\tIs the server running...?").
+std::string oneLine(const std::string& text);
 
 // One connection to the centre database. Throws palpa::LoadError, naming the server's URL
 // without password, on every failure (cannot connect, migration failed, database too new).
