@@ -6,6 +6,7 @@ pkg_check_modules(PQ REQUIRED IMPORTED_TARGET GLOBAL libpq)
 add_library(palpa_centre
   src/centre_db.cpp
   src/centre_schema.cpp
+  src/pg_connection.cpp
   src/session_upload.cpp
   src/station_sync.cpp
 )

@@ -1,7 +1,5 @@
 #include "palpa/centre/session_upload.h"
 
-#include <libpq-fe.h>
-
 #include <charconv>
 #include <cmath>
 #include <optional>
@@ -9,6 +7,7 @@
 #include "palpa/centre/centre_schema.h"
 #include "palpa/core/load_error.h"
 #include "palpa/data/sample_fields.h"
+#include "pg_connection.h"
 
 namespace palpa::centre {
 
@@ -17,14 +16,6 @@ namespace {
 // COPY data goes out in pieces of about this many bytes: large enough that libpq's per-call
 // cost vanishes, small enough to stay in cache.
 constexpr std::size_t kCopyChunkBytes = 256 * 1024;
-
-struct Result {
-  explicit Result(PGresult* r) : result(r) {}
-  ~Result() { PQclear(result); }
-  Result(const Result&) = delete;
-  Result& operator=(const Result&) = delete;
-  PGresult* result;
-};
 
 void appendNumber(std::string& out, std::int64_t v) {
   char text[24];
@@ -82,32 +73,7 @@ void appendSampleLine(std::string& out, const std::string& uuid, const core::Ser
   out += '\n';
 }
 
-struct SessionUploader::Connection {
-  explicit Connection(PGconn* c) : conn(c) {}
-  ~Connection() { PQfinish(conn); }
-  Connection(const Connection&) = delete;
-  Connection& operator=(const Connection&) = delete;
-  PGconn* conn;
-};
-
 namespace {
-
-// Runs `sql` with text parameters (nullopt: NULL) and checks its status; returns the result.
-std::unique_ptr<Result> run(PGconn* conn, const std::string& url, const std::string& what,
-                            const std::string& sql,
-                            const std::vector<std::optional<std::string>>& parameters = {},
-                            ExecStatusType expected = PGRES_COMMAND_OK) {
-  std::vector<const char*> values;
-  for (const std::optional<std::string>& p : parameters) values.push_back(p ? p->c_str() : nullptr);
-  auto result =
-      std::make_unique<Result>(PQexecParams(conn, sql.c_str(), static_cast<int>(values.size()),
-                                            nullptr, values.data(), nullptr, nullptr, 0));
-  const ExecStatusType status = PQresultStatus(result->result);
-  if (status != expected && !(expected == PGRES_COMMAND_OK && status == PGRES_TUPLES_OK)) {
-    throw LoadError(url, 0, what + ": " + PQresultErrorMessage(result->result));
-  }
-  return result;
-}
 
 std::optional<std::string> orNull(const std::string& text) {
   if (text.empty()) return std::nullopt;
@@ -115,125 +81,115 @@ std::optional<std::string> orNull(const std::string& text) {
 }
 
 // Sends `text` as COPY data in pieces, keeping nothing of it.
-void putCopyData(PGconn* conn, const std::string& url, const std::string& text) {
+void putCopyData(const PgConnection& pg, const std::string& text) {
   if (text.empty()) return;
-  if (PQputCopyData(conn, text.data(), static_cast<int>(text.size())) != 1) {
-    throw LoadError(url, 0, std::string("sending COPY data: ") + PQerrorMessage(conn));
+  if (PQputCopyData(pg.get(), text.data(), static_cast<int>(text.size())) != 1) {
+    throw LoadError(pg.url(), 0, "sending COPY data: " + oneLine(PQerrorMessage(pg.get())));
   }
 }
 
 // COPY table (columns) FROM STDIN, with the rows `fill` appends to its buffer in pieces.
 template <class Fill>
-void copyRows(PGconn* conn, const std::string& url, const std::string& table,
-              const std::string& columns, Fill&& fill) {
+void copyRows(const PgConnection& pg, const std::string& table, const std::string& columns,
+              Fill&& fill) {
   const std::string what = "copying the session's " + table;
-  run(conn, url, what, "COPY " + table + " (" + columns + ") FROM STDIN", {}, PGRES_COPY_IN);
+  pg.exec(what, "COPY " + table + " (" + columns + ") FROM STDIN", {}, PGRES_COPY_IN);
   std::string buffer;
   buffer.reserve(kCopyChunkBytes + 4096);
   fill(buffer, [&] {
     if (buffer.size() < kCopyChunkBytes) return;
-    putCopyData(conn, url, buffer);
+    putCopyData(pg, buffer);
     buffer.clear();
   });
-  putCopyData(conn, url, buffer);
-  if (PQputCopyEnd(conn, nullptr) != 1) {
-    throw LoadError(url, 0, what + ": " + PQerrorMessage(conn));
+  putCopyData(pg, buffer);
+  if (PQputCopyEnd(pg.get(), nullptr) != 1) {
+    throw LoadError(pg.url(), 0, what + ": " + oneLine(PQerrorMessage(pg.get())));
   }
-  Result end(PQgetResult(conn));
-  if (PQresultStatus(end.result) != PGRES_COMMAND_OK) {
-    throw LoadError(url, 0, what + ": " + PQresultErrorMessage(end.result));
+  const PgResult end(PQgetResult(pg.get()));
+  if (PQresultStatus(end.get()) != PGRES_COMMAND_OK) {
+    throw LoadError(pg.url(), 0, what + ": " + oneLine(PQresultErrorMessage(end.get())));
   }
-  while (PGresult* more = PQgetResult(conn)) PQclear(more);
+  while (PGresult* more = PQgetResult(pg.get())) PQclear(more);
 }
 
 }  // namespace
 
-SessionUploader::SessionUploader(const std::string& url) : m_url(redactedUrl(url)) {
-  PGconn* conn = PQconnectdb(url.c_str());
-  m_connection = std::make_unique<Connection>(conn);
-  if (conn == nullptr || PQstatus(conn) != CONNECTION_OK) {
-    const std::string message = conn != nullptr ? PQerrorMessage(conn) : "out of memory";
-    throw LoadError(m_url, 0, "cannot connect to the centre server: " + oneLine(message));
-  }
-}
+SessionUploader::SessionUploader(const std::string& url)
+    : m_connection(std::make_unique<PgConnection>(url)) {}
 
 SessionUploader::~SessionUploader() = default;
 
 bool SessionUploader::has(const std::string& uuid) {
-  const std::unique_ptr<Result> r =
-      run(m_connection->conn, m_url, "looking up session " + uuid,
-          "SELECT 1 FROM sessions WHERE uuid = $1::uuid", {uuid}, PGRES_TUPLES_OK);
-  return PQntuples(r->result) > 0;
+  return m_connection
+             ->exec("looking up session " + uuid, "SELECT 1 FROM sessions WHERE uuid = $1::uuid",
+                    {uuid}, PGRES_TUPLES_OK)
+             .rows() > 0;
 }
 
 UploadStatus SessionUploader::upload(const SessionUpload& session) {
-  PGconn* conn = m_connection->conn;
+  const PgConnection& pg = *m_connection;
   const data::SessionInfo& s = session.info;
   const std::string what = "sending session " + s.uuid;
-  run(conn, m_url, what, "BEGIN");
+  pg.exec(what, "BEGIN");
   try {
-    run(conn, m_url, what, "INSERT INTO stations (id) VALUES ($1) ON CONFLICT DO NOTHING",
-        {s.station});
-    run(conn, m_url, what, "INSERT INTO trainees (name) VALUES ($1) ON CONFLICT DO NOTHING",
-        {s.trainee});
-    const std::unique_ptr<Result> inserted =
-        run(conn, m_url, what,
-            "INSERT INTO sessions (uuid, station_id, trainee_id, organ_name, organ_parameters, "
-            "scenario_name, scenario_definition, device, app_version, parameters, started, ended, "
-            "status, sample_count, score, breakdown) SELECT $1::uuid, $2, t.id, $4, $5::jsonb, $6, "
-            "$7::jsonb, $8, $9, $10::jsonb, $11::timestamptz, $12::timestamptz, $13, $14::bigint, "
-            "$15::double precision, $16::jsonb FROM trainees t WHERE t.name = $3 "
-            "ON CONFLICT (uuid) DO NOTHING RETURNING uuid",
-            {s.uuid, s.station, s.trainee, s.organ, orNull(s.organJson), orNull(s.scenario),
-             orNull(s.scenarioJson), s.device, s.appVersion,
-             s.parametersJson.empty() ? std::string("{}") : s.parametersJson, s.started,
-             orNull(s.ended), s.status, std::to_string(session.samples.size()),
-             s.score ? std::optional<std::string>(numberText(*s.score)) : std::nullopt,
-             orNull(session.breakdownJson)},
-            PGRES_TUPLES_OK);
-    if (PQntuples(inserted->result) == 0) {
-      run(conn, m_url, what, "ROLLBACK");
+    pg.exec(what, "INSERT INTO stations (id) VALUES ($1) ON CONFLICT DO NOTHING", {s.station});
+    pg.exec(what, "INSERT INTO trainees (name) VALUES ($1) ON CONFLICT DO NOTHING", {s.trainee});
+    const PgResult inserted = pg.exec(
+        what,
+        "INSERT INTO sessions (uuid, station_id, trainee_id, organ_name, organ_parameters, "
+        "scenario_name, scenario_definition, device, app_version, parameters, started, ended, "
+        "status, sample_count, score, breakdown) SELECT $1::uuid, $2, t.id, $4, $5::jsonb, $6, "
+        "$7::jsonb, $8, $9, $10::jsonb, $11::timestamptz, $12::timestamptz, $13, $14::bigint, "
+        "$15::double precision, $16::jsonb FROM trainees t WHERE t.name = $3 "
+        "ON CONFLICT (uuid) DO NOTHING RETURNING uuid",
+        {s.uuid, s.station, s.trainee, s.organ, orNull(s.organJson), orNull(s.scenario),
+         orNull(s.scenarioJson), s.device, s.appVersion,
+         s.parametersJson.empty() ? std::string("{}") : s.parametersJson, s.started,
+         orNull(s.ended), s.status, std::to_string(session.samples.size()),
+         s.score ? std::optional<std::string>(numberText(*s.score)) : std::nullopt,
+         orNull(session.breakdownJson)},
+        PGRES_TUPLES_OK);
+    if (inserted.rows() == 0) {
+      pg.exec(what, "ROLLBACK");
       return UploadStatus::AlreadyThere;
     }
-    copyRows(conn, m_url, "samples", "session_uuid, " + data::sampleColumnList(),
+    copyRows(pg, "samples", "session_uuid, " + data::sampleColumnList(),
              [&](std::string& out, auto&& flush) {
                for (const core::ServoSample& sample : session.samples) {
                  appendSampleLine(out, s.uuid, sample);
                  flush();
                }
              });
-    copyRows(conn, m_url, "events", "session_uuid, t_us, kind, detail",
-             [&](std::string& out, auto&& flush) {
-               for (const data::SessionEvent& e : session.events) {
-                 out += s.uuid;
-                 out += '\t';
-                 appendNumber(out, e.t_us);
-                 out += '\t';
-                 appendCopyText(out, e.kind);
-                 out += '\t';
-                 appendCopyText(out, e.detail);
-                 out += '\n';
-                 flush();
-               }
-             });
-    copyRows(conn, m_url, "metrics", "session_uuid, name, value, unit",
-             [&](std::string& out, auto&& flush) {
-               for (const data::Metric& m : session.metrics) {
-                 out += s.uuid;
-                 out += '\t';
-                 appendCopyText(out, m.name);
-                 out += '\t';
-                 appendNumber(out, m.value);
-                 out += '\t';
-                 appendCopyText(out, m.unit);
-                 out += '\n';
-                 flush();
-               }
-             });
-    run(conn, m_url, what, "COMMIT");
+    copyRows(pg, "events", "session_uuid, t_us, kind, detail", [&](std::string& out, auto&& flush) {
+      for (const data::SessionEvent& e : session.events) {
+        out += s.uuid;
+        out += '\t';
+        appendNumber(out, e.t_us);
+        out += '\t';
+        appendCopyText(out, e.kind);
+        out += '\t';
+        appendCopyText(out, e.detail);
+        out += '\n';
+        flush();
+      }
+    });
+    copyRows(pg, "metrics", "session_uuid, name, value, unit", [&](std::string& out, auto&& flush) {
+      for (const data::Metric& m : session.metrics) {
+        out += s.uuid;
+        out += '\t';
+        appendCopyText(out, m.name);
+        out += '\t';
+        appendNumber(out, m.value);
+        out += '\t';
+        appendCopyText(out, m.unit);
+        out += '\n';
+        flush();
+      }
+    });
+    pg.exec(what, "COMMIT");
   } catch (...) {
     // The transaction, if still open, goes whole: nothing of the session stays.
-    if (PQtransactionStatus(conn) != PQTRANS_IDLE) Result(PQexec(conn, "ROLLBACK"));
+    if (PQtransactionStatus(pg.get()) != PQTRANS_IDLE) PgResult(PQexec(pg.get(), "ROLLBACK"));
     throw;
   }
   return UploadStatus::Sent;

@@ -391,6 +391,14 @@ std::vector<SessionInfo> SessionStore::sessions(const std::string& trainee) cons
   return out;
 }
 
+std::int64_t SessionStore::findSession(const std::string& text) const {
+  if (const std::optional<std::int64_t> id = sessionNumber(text)) return session(*id).id;
+  SqliteStatement query(m_impl->db, "SELECT id FROM sessions WHERE uuid = lower(?1)");
+  query.bind(1, text);
+  if (!query.step()) throw LoadError(path(), 0, "there is no session " + text);
+  return query.columnInt(0);
+}
+
 SessionInfo SessionStore::session(std::int64_t id) const {
   SqliteStatement query(m_impl->db, std::string(kSessionSelect) + "WHERE s.id = ?1");
   query.bind(1, id);

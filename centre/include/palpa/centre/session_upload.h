@@ -11,6 +11,8 @@
 
 namespace palpa::centre {
 
+class PgConnection;
+
 // A session as the station recorded it: what the server stores of it.
 struct SessionUpload {
   data::SessionInfo info;  // its uuid, station, trainee, organ and scenario snapshots, ...
@@ -39,9 +41,7 @@ class SessionUploader {
   UploadStatus upload(const SessionUpload& session);
 
  private:
-  struct Connection;
-  std::string m_url;
-  std::unique_ptr<Connection> m_connection;
+  std::unique_ptr<PgConnection> m_connection;
 };
 
 // The COPY text format's escaping of one field: backslash, tab, newline and carriage return.

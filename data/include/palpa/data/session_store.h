@@ -8,21 +8,9 @@
 #include <vector>
 
 #include "palpa/core/servo_sample.h"
+#include "palpa/data/session_source.h"
 
 namespace palpa::data {
-
-struct Metric {
-  std::string name;
-  double value = 0.0;
-  std::string unit;  // "s", "mm", "N", "N*s", "N*mm", "1", "mm/s^3"
-};
-
-struct TraineeInfo {
-  std::int64_t id = 0;
-  std::string name;
-  std::string created;  // UTC, ISO 8601
-  int sessions = 0;
-};
 
 // What a session is recorded with. The JSON fields are snapshots, stored as text.
 struct SessionStart {
@@ -36,34 +24,6 @@ struct SessionStart {
   std::string parametersJson;  // anything else the run was given (flags, script path)
 };
 
-struct SessionInfo {
-  std::int64_t id = 0;
-  std::string trainee;
-  std::string scenario;
-  std::string organ;
-  std::string device;
-  std::string appVersion;
-  std::string status;   // "running", "completed", "interrupted", "failed"
-  std::string started;  // UTC, ISO 8601
-  std::string ended;    // empty while running
-  std::int64_t samples = 0;
-  std::optional<double> score;  // 0..100 once scored
-  std::string scenarioJson;
-  std::string organJson;
-  std::string parametersJson;
-  // The session's global identity: a random UUID, and the id of the station (the database)
-  // that recorded it.
-  std::string uuid;
-  std::string station;
-};
-
-struct SessionEvent {
-  std::int64_t t_us = 0;
-  std::string kind;  // "grasp_start", "grasp_end", "contact_start", "contact_end", "force_limit",
-                     // "safety", "error"
-  std::string detail;
-};
-
 // The session database (SQLite, WAL, foreign keys on), one connection per object and per
 // thread. Opening creates the file and its folder if needed and migrates the schema to the
 // current version (PRAGMA user_version); sessions left "running" by a process that died are
@@ -75,7 +35,7 @@ struct SessionEvent {
 // parameter, never spliced into SQL. Errors throw palpa::LoadError naming the database file
 // and SQLite's message. Doubles round-trip bit for bit, except that NaN reads back as a quiet
 // NaN and -0.0 as +0.0.
-class SessionStore {
+class SessionStore final : public SessionSource {
  public:
   static int schemaVersion();  // the version this build migrates to
 
@@ -83,11 +43,12 @@ class SessionStore {
   static std::string defaultPath();
 
   explicit SessionStore(const std::string& path);
-  ~SessionStore();
+  ~SessionStore() override;
   SessionStore(const SessionStore&) = delete;
   SessionStore& operator=(const SessionStore&) = delete;
 
   const std::string& path() const noexcept;
+  const std::string& where() const noexcept override { return path(); }
   // This station's id: a UUID the database drew when it was created (or migrated to version 6).
   std::string stationId() const;
   int interruptedAtOpen() const noexcept;  // sessions this open marked interrupted
@@ -109,16 +70,17 @@ class SessionStore {
   void endSession(std::int64_t session, const std::string& status);
   // Replaces the session's metrics and score (0..100) with its breakdown (JSON text).
   void writeScore(std::int64_t session, std::span<const Metric> metrics, double score,
-                  const std::string& breakdownJson);
+                  const std::string& breakdownJson) override;
 
-  std::vector<TraineeInfo> trainees() const;
-  std::vector<SessionInfo> sessions(const std::string& trainee = {}) const;  // by start time
-  SessionInfo session(std::int64_t id) const;  // throws LoadError if there is none
-  std::vector<core::ServoSample> samples(std::int64_t session) const;  // in tick order
-  std::optional<std::uint64_t> lastTick(std::int64_t session) const;   // none without samples
-  std::vector<SessionEvent> events(std::int64_t session) const;
-  std::vector<Metric> metrics(std::int64_t session) const;
-  std::string breakdown(std::int64_t session) const;  // JSON text, empty if unscored
+  std::vector<TraineeInfo> trainees() const override;
+  std::vector<SessionInfo> sessions(const std::string& trainee = {}) const override;
+  SessionInfo session(std::int64_t id) const override;
+  std::int64_t findSession(const std::string& text) const override;
+  std::vector<core::ServoSample> samples(std::int64_t session) const override;
+  std::optional<std::uint64_t> lastTick(std::int64_t session) const;  // none without samples
+  std::vector<SessionEvent> events(std::int64_t session) const override;
+  std::vector<Metric> metrics(std::int64_t session) const override;
+  std::string breakdown(std::int64_t session) const override;
 
   // Test hook for the failure paths, on this connection only: cap the file at `maxPages`
   // pages (PRAGMA max_page_count; 0 lifts the cap) as a full disk would, and refuse every
