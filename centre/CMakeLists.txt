@@ -7,6 +7,7 @@ add_library(palpa_centre
   src/centre_db.cpp
   src/centre_schema.cpp
   src/pg_connection.cpp
+  src/centre_source.cpp
   src/session_upload.cpp
   src/station_sync.cpp
 )

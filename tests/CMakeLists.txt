@@ -60,7 +60,8 @@ set(PALPA_TEST_LIBS palpa_centre)
 palpa_test(palpa_centre_tests centre/centre_schema_test.cpp centre/station_sync_test.cpp
   support/postgres_server.cpp)
 target_include_directories(palpa_centre_tests PRIVATE ${PROJECT_SOURCE_DIR}/data/include)
-target_link_libraries(palpa_centre_tests PRIVATE PkgConfig::PQXX PkgConfig::PQ SQLite::SQLite3)
+target_link_libraries(palpa_centre_tests PRIVATE PkgConfig::PQXX PkgConfig::PQ SQLite::SQLite3
+                                                 nlohmann_json::nlohmann_json)
 
 set(PALPA_TEST_LIBS palpa_organs)
 palpa_test(palpa_organs_tests organs/mesh_loader_test.cpp organs/surface_on_shared_meshes_test.cpp

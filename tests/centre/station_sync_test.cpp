@@ -13,6 +13,7 @@
 #include <cmath>
 #include <cstring>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <pqxx/pqxx>
 #include <string>
 #include <thread>
@@ -20,6 +21,7 @@
 
 #include "../data/store_test_support.h"
 #include "palpa/centre/centre_schema.h"
+#include "palpa/centre/centre_source.h"
 #include "palpa/centre/session_upload.h"
 #include "palpa/core/load_error.h"
 #include "palpa/data/sample_fields.h"
@@ -151,6 +153,64 @@ TEST_F(StationSyncTest, SendsEveryFinishedSessionOnceWithItsSamplesBitForBit) {
     });
   }
   EXPECT_EQ(mismatches, 0);
+}
+
+// What a station sent reads back from the centre as the station reads it: the same listing,
+// times, snapshots and samples bit for bit; found by uuid; rescored in place.
+TEST_F(StationSyncTest, TheCentreReadsBackWhatAStationSent) {
+  TempDir dir;
+  SessionStore store(dir.file("station.db"));
+  const std::int64_t id = recordSession(store, "Ada", 2000, "completed");
+  SessionUploader uploader(url());
+  syncStation(store, uploader);
+  const CentreSource centre(url());
+  const std::vector<SessionInfo> listed = centre.sessions();
+  ASSERT_EQ(listed.size(), 1u);
+  const SessionInfo local = store.session(id), remote = listed[0];
+  EXPECT_EQ(remote.uuid, local.uuid);
+  EXPECT_EQ(remote.station, local.station);
+  EXPECT_EQ(remote.trainee, local.trainee);
+  EXPECT_EQ(remote.scenario, local.scenario);
+  EXPECT_EQ(remote.organ, local.organ);
+  EXPECT_EQ(remote.started, local.started);
+  EXPECT_EQ(remote.ended, local.ended);
+  EXPECT_EQ(remote.status, local.status);
+  EXPECT_EQ(remote.samples, local.samples);
+  EXPECT_EQ(remote.score, local.score);
+  EXPECT_EQ(nlohmann::json::parse(remote.scenarioJson), nlohmann::json::parse(local.scenarioJson));
+  EXPECT_EQ(nlohmann::json::parse(remote.organJson), nlohmann::json::parse(local.organJson));
+  EXPECT_EQ(centre.findSession(local.uuid), remote.id);
+  EXPECT_EQ(centre.findSession(std::to_string(remote.id)), remote.id);
+  EXPECT_THROW(centre.findSession("00000000-0000-4000-8000-000000000000"), LoadError);
+  EXPECT_THROW(centre.findSession("not-a-uuid"), LoadError);
+  ASSERT_EQ(centre.trainees().size(), 1u);
+  EXPECT_EQ(centre.trainees()[0].sessions, 1);
+
+  const std::vector<core::ServoSample> mine = store.samples(id), theirs = centre.samples(remote.id);
+  ASSERT_EQ(theirs.size(), mine.size());
+  int differing = 0;
+  for (std::size_t k = 0; k < mine.size(); ++k) {
+    data::visitSample(mine[k], [&](int column, auto value) {
+      data::visitSample(theirs[k], [&](int other, auto remoteValue) {
+        if (other != column) return;
+        if constexpr (std::is_same_v<decltype(value), decltype(remoteValue)>) {
+          differing += std::memcmp(&value, &remoteValue, sizeof value) == 0 ? 0 : 1;
+        }
+      });
+    });
+  }
+  EXPECT_EQ(differing, 0);
+  ASSERT_EQ(centre.events(remote.id).size(), 2u);
+  EXPECT_EQ(centre.events(remote.id)[1].detail, "tab\there, newline\nthere, back\\slash");
+  EXPECT_EQ(centre.metrics(remote.id)[0].value, 1.2345678901234567);
+
+  CentreSource writer(url());
+  const data::Metric rescored[] = {{"peak_force_N", 2.5, "N"}, {"path_length_mm", 12.25, "mm"}};
+  writer.writeScore(remote.id, rescored, 42.125, R"({"items":[1]})");
+  EXPECT_EQ(*centre.session(remote.id).score, 42.125);
+  EXPECT_EQ(centre.metrics(remote.id).size(), 2u);
+  EXPECT_EQ(nlohmann::json::parse(centre.breakdown(remote.id)),
+            nlohmann::json::parse(R"({"items":[1]})"));
 }
 
 // kill -9 of a sync while the server is taking a session's samples: the session's
