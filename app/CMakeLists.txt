@@ -24,6 +24,7 @@ add_executable(palpa
   session_scene.cpp
   session_view.cpp
   sessions_command.cpp
+  source_options.cpp
   simulate_command.cpp
   sync_command.cpp
   task_view.cpp

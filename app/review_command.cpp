@@ -23,6 +23,7 @@
 #include "palpa/ui/view_video.h"
 #include "session_scene.h"
 #include "session_view.h"
+#include "source_options.h"
 #include "view_options.h"
 
 namespace palpa::app {
@@ -31,8 +32,8 @@ namespace {
 using nlohmann::json;
 
 struct ReviewOptions {
-  std::int64_t session = 0;
-  std::string db;
+  std::string session;  // its id or uuid
+  SourceOptions source;
   std::string snapshot;
   double at = std::numeric_limits<double>::quiet_NaN();
   std::string video;
@@ -53,10 +54,10 @@ double norm3(const double* v) {
 
 // Replays the session and renders it: one snapshot, a video, or the review window.
 int runReview(const ReviewOptions& o) {
-  const std::string dbPath = o.db.empty() ? data::SessionStore::defaultPath() : o.db;
   ui::ViewOptions options = viewOptions(o.view);
-  data::SessionStore store(dbPath);
-  SessionScene scene = loadSessionScene(store, dbPath, o.session, "", MeshSourceOptions{});
+  const std::unique_ptr<data::SessionSource> store = openSource(o.source);
+  const std::int64_t session = store->findSession(o.session);
+  SessionScene scene = loadSessionScene(*store, session, "", MeshSourceOptions{});
   // A two-handed session's review follows its left hand.
   scene.samples = haptics::handSamples(scene.samples, 0);
   const core::TriangleMesh& mesh = scene.organ.mesh.mesh;
@@ -83,7 +84,7 @@ int runReview(const ReviewOptions& o) {
   source.device = device;
   source.samples = &scene.samples;
   const SessionBruises bruises = sessionBruises(source);
-  const std::string label = "session " + std::to_string(o.session);
+  const std::string label = "session " + std::to_string(session);
 
   if (haptics::handoverTicks(scene.samples).empty() &&
       json::parse(scene.info.parametersJson.empty() ? "{}" : scene.info.parametersJson)
@@ -174,7 +175,7 @@ int runReview(const ReviewOptions& o) {
   chart.setSamples(times, rendered, simulated);
   if (scenario != nullptr) chart.setSafeForce(1e-3 * scenario->safeForce_mN);
   std::vector<ui::ChartEvent> events;
-  for (const data::SessionEvent& e : store.events(o.session)) {
+  for (const data::SessionEvent& e : store->events(session)) {
     events.push_back({1e-6 * static_cast<double>(e.t_us), e.kind});
   }
   chart.setEvents(events);
@@ -200,10 +201,10 @@ Action addReviewCommand(CLI::App& app) {
       "Watch a recorded session: the window with its timeline and force chart, or a "
       "snapshot or video offscreen");
   auto o = std::make_shared<ReviewOptions>();
-  cmd->add_option("--session", o->session, "the session's id (palpa sessions lists them)")
-      ->required()
-      ->check(CLI::PositiveNumber);
-  cmd->add_option("--db", o->db, "the session database (default: the user's palpa.db)");
+  cmd->add_option("--session", o->session,
+                  "the session's id or uuid (palpa sessions lists them; --json shows the uuids)")
+      ->required();
+  addSourceOptions(cmd, o->source);
   CLI::Option* snapshot =
       cmd->add_option("--snapshot", o->snapshot, "write the view at --at as a PNG, offscreen");
   CLI::Option* at = cmd->add_option("--at", o->at, "the session time of the snapshot [s]");

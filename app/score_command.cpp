@@ -26,6 +26,7 @@
 #include "session_finish.h"
 #include "session_scene.h"
 #include "session_view.h"
+#include "source_options.h"
 #include "view_options.h"
 
 namespace palpa::app {
@@ -42,6 +43,7 @@ struct ScoreOptions {
   std::string organ;
   MeshSourceOptions source;
   std::string db;
+  std::string server;  // --all: the centre's sessions instead
   bool realtime = false;
   bool rough = false;  // play the scenario's rough script instead of its careful one
   bool all = false;
@@ -83,7 +85,7 @@ int runScore(const ScoreOptions& o) {
   }
   // What to replay, and the scenario and organ it ran with.
   std::optional<SessionScene> replayed;
-  if (o.replay > 0) replayed = loadSessionScene(store, dbPath, o.replay, o.organ, o.source);
+  if (o.replay > 0) replayed = loadSessionScene(store, o.replay, o.organ, o.source);
   data::Scenario scenario;
   if (!o.scenario.empty()) {
     scenario = data::resolveScenario(o.scenario);
@@ -266,11 +268,13 @@ int runScore(const ScoreOptions& o) {
 // Rescores every session that has samples, from its recorded scenario, on `jobs` threads,
 // each with its own connection.
 int runScoreAll(const ScoreOptions& o) {
-  const std::string dbPath = o.db.empty() ? data::SessionStore::defaultPath() : o.db;
+  const SourceOptions from{o.db, o.server};
   std::vector<data::SessionInfo> sessions;
+  std::string where;
   {
-    data::SessionStore store(dbPath);
-    for (const data::SessionInfo& s : store.sessions()) {
+    const std::unique_ptr<data::SessionSource> store = openSource(from);
+    where = store->where();
+    for (const data::SessionInfo& s : store->sessions()) {
       if (s.status != "running" && s.samples > 0) sessions.push_back(s);
     }
   }
@@ -284,17 +288,17 @@ int runScoreAll(const ScoreOptions& o) {
                  std::string(width - filled, ' ').c_str(), n, total);
   };
   auto worker = [&] {
-    data::SessionStore store(dbPath);
+    const std::unique_ptr<data::SessionSource> store = openSource(from);
     for (std::size_t k; (k = next.fetch_add(1)) < sessions.size();) {
       const data::SessionInfo& s = sessions[k];
       try {
         const data::Scenario scenario =
             data::parseScenario(s.scenarioJson, "session " + std::to_string(s.id));
-        const std::vector<core::ServoSample> samples = store.samples(s.id);
+        const std::vector<core::ServoSample> samples = store->samples(s.id);
         std::vector<data::Metric> metrics = data::computeMetrics(samples, scenario);
         const data::Score score = data::scoreSession(metrics, scenario);
         data::addHandScores(metrics, scenario);
-        store.writeScore(s.id, metrics, score.total, data::scoreJson(score));
+        store->writeScore(s.id, metrics, score.total, data::scoreJson(score));
       } catch (const std::exception& e) {
         const std::lock_guard<std::mutex> lock(printMutex);
         std::fprintf(stderr, "\nsession %lld: %s\n", static_cast<long long>(s.id), e.what());
@@ -310,7 +314,7 @@ int runScoreAll(const ScoreOptions& o) {
   for (std::thread& t : threads) t.join();
   progress();
   std::fprintf(stderr, "\n");
-  std::printf("rescored %zu session(s) in %s", sessions.size() - failed.load(), dbPath.c_str());
+  std::printf("rescored %zu session(s) in %s", sessions.size() - failed.load(), where.c_str());
   if (failed.load() > 0) std::printf(", %zu failed", failed.load());
   std::printf("\n");
   return failed.load() > 0 ? 1 : 0;
@@ -346,7 +350,13 @@ Action addScoreCommand(CLI::App& app) {
           ->check(CLI::PositiveNumber);
   cmd->add_option("--organ", o->organ, "override the scenario's organ (a name or a mesh file)");
   addMeshSourceOptions(cmd, o->source);
-  cmd->add_option("--db", o->db, "the session database (default: the user's palpa.db)");
+  CLI::Option* db =
+      cmd->add_option("--db", o->db, "the session database (default: the user's palpa.db)");
+  cmd->add_option("--server", o->server,
+                  "with --all: the centre server's sessions (libpq URL; default: $PALPA_SERVER "
+                  "when no --db is given)")
+      ->needs(all)
+      ->excludes(db);
   cmd->add_flag("--realtime", o->realtime,
                 "pace the device at wall-clock 1 kHz through the servo thread, as a live session")
       ->excludes(replay);
@@ -359,7 +369,11 @@ Action addScoreCommand(CLI::App& app) {
       ->excludes(all);
   addViewOptions(cmd, o->view);
   return [o] {
-    if (o->all) return runScoreAll(*o);
+    if (o->all) {
+      ScoreOptions resolved = *o;
+      resolved.server = serverOf({o->db, o->server});
+      return runScoreAll(resolved);
+    }
     if (o->trainee.empty()) {
       std::fprintf(stderr, "palpa score: give --trainee NAME (or --all)\n");
       return 2;

@@ -28,14 +28,13 @@ void applyOrganSnapshot(const std::string& organJson, organs::OrganEntry& entry)
                              : std::nullopt;
 }
 
-SessionScene loadSessionScene(data::SessionStore& store, const std::string& dbPath,
-                              std::int64_t session, const std::string& organOverride,
-                              const MeshSourceOptions& source) {
+SessionScene loadSessionScene(const data::SessionSource& store, std::int64_t session,
+                              const std::string& organOverride, const MeshSourceOptions& source) {
   SessionScene s;
   s.info = store.session(session);
   s.samples = store.samples(session);
   if (s.samples.empty()) {
-    throw LoadError(dbPath, 0, "session " + std::to_string(session) + " has no samples");
+    throw LoadError(store.where(), 0, "session " + std::to_string(session) + " has no samples");
   }
   if (!s.info.scenarioJson.empty()) {
     s.scenario = data::parseScenario(s.info.scenarioJson, "session " + std::to_string(session));

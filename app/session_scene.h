@@ -29,10 +29,10 @@ struct SessionScene {
   MeshSourceOptions source;  // how the organ's mesh file was scaled
   ResolvedOrgan organ;
 };
-// Throws LoadError naming the database for an unknown session or one without samples.
-SessionScene loadSessionScene(data::SessionStore& store, const std::string& dbPath,
-                              std::int64_t session, const std::string& organOverride,
-                              const MeshSourceOptions& source);
+// Throws LoadError naming the database (or server) for an unknown session or one without
+// samples.
+SessionScene loadSessionScene(const data::SessionSource& store, std::int64_t session,
+                              const std::string& organOverride, const MeshSourceOptions& source);
 // The organ's material as a session recorded it (organEntryJson), over the catalog's.
 void applyOrganSnapshot(const std::string& organJson, organs::OrganEntry& entry);
 

@@ -1,8 +1,10 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <map>
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <set>
 #include <string>
 #include <type_traits>
 #include <vector>
@@ -13,6 +15,7 @@
 #include "palpa/data/metrics.h"
 #include "palpa/data/sample_fields.h"
 #include "palpa/data/session_store.h"
+#include "source_options.h"
 
 namespace palpa::app {
 namespace {
@@ -20,16 +23,13 @@ namespace {
 using nlohmann::json;
 
 struct ListOptions {
-  std::string db;
+  SourceOptions source;
   std::string trainee;
   std::string jsonPath;
   std::string csvPath;
-  std::int64_t session = 0;  // samples: whose
+  std::string session;  // samples: whose, by id or uuid
+  bool cohort = false;  // report: every trainee's
 };
-
-std::string dbOf(const ListOptions& o) {
-  return o.db.empty() ? data::SessionStore::defaultPath() : o.db;
-}
 
 std::string scoreText(const data::SessionInfo& s) {
   if (!s.score) return "-";
@@ -54,8 +54,8 @@ json sessionJson(const data::SessionInfo& s) {
 }
 
 int runSessions(const ListOptions& o) {
-  data::SessionStore store(dbOf(o));
-  const std::vector<data::SessionInfo> sessions = store.sessions(o.trainee);
+  const std::unique_ptr<data::SessionSource> store = openSource(o.source);
+  const std::vector<data::SessionInfo> sessions = store->sessions(o.trainee);
   if (!o.jsonPath.empty()) {
     json all = json::array();
     for (const data::SessionInfo& s : sessions) all.push_back(sessionJson(s));
@@ -68,13 +68,13 @@ int runSessions(const ListOptions& o) {
                 s.trainee.c_str(), s.scenario.c_str(), s.organ.c_str(), s.status.c_str(),
                 s.started.c_str(), static_cast<long long>(s.samples), scoreText(s).c_str());
   }
-  if (sessions.empty()) std::printf("no sessions in %s\n", store.path().c_str());
+  if (sessions.empty()) std::printf("no sessions in %s\n", store->where().c_str());
   return 0;
 }
 
 int runTrainees(const ListOptions& o) {
-  data::SessionStore store(dbOf(o));
-  const std::vector<data::TraineeInfo> trainees = store.trainees();
+  const std::unique_ptr<data::SessionSource> store = openSource(o.source);
+  const std::vector<data::TraineeInfo> trainees = store->trainees();
   if (!o.jsonPath.empty()) {
     json all = json::array();
     for (const data::TraineeInfo& t : trainees) {
@@ -86,7 +86,7 @@ int runTrainees(const ListOptions& o) {
   for (const data::TraineeInfo& t : trainees) {
     std::printf("%-24s %8d  %s\n", t.name.c_str(), t.sessions, t.created.c_str());
   }
-  if (trainees.empty()) std::printf("no trainees in %s\n", store.path().c_str());
+  if (trainees.empty()) std::printf("no trainees in %s\n", store->where().c_str());
   return 0;
 }
 
@@ -101,21 +101,84 @@ std::string csvField(const std::string& text) {
   return quoted + "\"";
 }
 
+// Every trainee's first, last and best scores, and the stations they trained on.
+int runCohort(const data::SessionSource& store, const ListOptions& o) {
+  struct Row {
+    std::string trainee;
+    int sessions = 0;
+    double first = 0.0, last = 0.0, best = 0.0;
+    std::string firstStarted, lastStarted;
+    std::set<std::string> stations;
+  };
+  std::map<std::string, Row> rows;
+  for (const data::SessionInfo& s : store.sessions()) {  // in start order
+    if (!s.score) continue;
+    Row& row = rows[s.trainee];
+    if (row.sessions++ == 0) {
+      row.trainee = s.trainee;
+      row.first = row.best = *s.score;
+      row.firstStarted = s.started;
+    }
+    row.last = *s.score;
+    row.lastStarted = s.started;
+    row.best = std::max(row.best, *s.score);
+    if (!s.station.empty()) row.stations.insert(s.station);
+  }
+  if (rows.empty()) {
+    std::fprintf(stderr, "palpa report: no scored sessions in %s\n", store.where().c_str());
+    return 1;
+  }
+  std::printf("%-24s %8s %8s %6s %6s %6s %8s  %s\n", "trainee", "sessions", "stations", "first",
+              "last", "best", "change", "since (UTC)");
+  json all = json::array();
+  for (const auto& [name, r] : rows) {
+    std::printf("%-24s %8d %8zu %6.1f %6.1f %6.1f %+8.1f  %s\n", name.c_str(), r.sessions,
+                r.stations.size(), r.first, r.last, r.best, r.last - r.first,
+                r.firstStarted.c_str());
+    all.push_back({{"trainee", name},
+                   {"sessions", r.sessions},
+                   {"stations", r.stations.size()},
+                   {"first_score", r.first},
+                   {"last_score", r.last},
+                   {"best_score", r.best},
+                   {"first_started", r.firstStarted},
+                   {"last_started", r.lastStarted}});
+  }
+  if (!o.jsonPath.empty()) writeJsonFile(o.jsonPath, {{"cohort", all}});
+  if (!o.csvPath.empty()) {
+    std::ofstream csv(o.csvPath);
+    if (!csv) throw LoadError(o.csvPath, 0, "cannot open for writing");
+    csv << "trainee,sessions,stations,first_score,last_score,best_score,first_started,"
+           "last_started\n";
+    for (const json& r : all) {
+      csv << csvField(r["trainee"]) << ',' << r["sessions"].get<int>() << ','
+          << r["stations"].get<std::size_t>() << ',' << r["first_score"].get<double>() << ','
+          << r["last_score"].get<double>() << ',' << r["best_score"].get<double>() << ','
+          << csvField(r["first_started"]) << ',' << csvField(r["last_started"]) << '\n';
+    }
+    csv.close();
+    if (!csv) throw LoadError(o.csvPath, 0, "write failed (disk full?)");
+  }
+  return 0;
+}
+
 int runReport(const ListOptions& o) {
-  data::SessionStore store(dbOf(o));
+  const std::unique_ptr<data::SessionSource> store = openSource(o.source);
+  if (o.cohort) return runCohort(*store, o);
+  if (o.trainee.empty()) throw std::invalid_argument("report: give --trainee NAME, or --cohort");
   std::vector<data::SessionInfo> scored;
-  for (const data::SessionInfo& s : store.sessions(o.trainee)) {
+  for (const data::SessionInfo& s : store->sessions(o.trainee)) {
     if (s.score) scored.push_back(s);
   }
   if (scored.empty()) {
     std::fprintf(stderr, "palpa report: no scored sessions for trainee '%s' in %s\n",
-                 o.trainee.c_str(), store.path().c_str());
+                 o.trainee.c_str(), store->where().c_str());
     return 1;
   }
   json rows = json::array();
   for (const data::SessionInfo& s : scored) {
     json row = sessionJson(s);
-    const std::vector<data::Metric> metrics = store.metrics(s.id);
+    const std::vector<data::Metric> metrics = store->metrics(s.id);
     for (const char* name : kReportMetrics) {
       const double v = data::metricValue(metrics, name);
       row["metrics"][name] = std::isnan(v) ? json(nullptr) : json(v);
@@ -208,10 +271,10 @@ void writeSamplesJson(const std::string& path, std::int64_t session,
 }
 
 int runSamples(const ListOptions& o) {
-  const data::SessionStore store(dbOf(o));
-  store.session(o.session);  // a missing session fails naming the file
-  const std::vector<core::ServoSample> samples = store.samples(o.session);
-  if (!o.jsonPath.empty()) writeSamplesJson(o.jsonPath, o.session, samples);
+  const std::unique_ptr<data::SessionSource> store = openSource(o.source);
+  const std::int64_t session = store->findSession(o.session);  // a missing one names the file
+  const std::vector<core::ServoSample> samples = store->samples(session);
+  if (!o.jsonPath.empty()) writeSamplesJson(o.jsonPath, session, samples);
   if (!o.csvPath.empty() || o.jsonPath.empty()) {
     std::FILE* out = o.csvPath.empty() ? stdout : std::fopen(o.csvPath.c_str(), "w");
     if (out == nullptr) throw LoadError(o.csvPath, 0, "cannot open for writing");
@@ -229,25 +292,28 @@ Action addSessionsCommands(CLI::App& app) {
   auto sessions = std::make_shared<ListOptions>();
   CLI::App* s = app.add_subcommand("sessions", "List the recorded sessions");
   s->add_option("--trainee", sessions->trainee, "only this trainee's");
-  s->add_option("--db", sessions->db, "the session database");
+  addSourceOptions(s, sessions->source);
   s->add_option("--json", sessions->jsonPath, "also write them as JSON");
 
   auto trainees = std::make_shared<ListOptions>();
   CLI::App* t = app.add_subcommand("trainees", "List the trainees and their session counts");
-  t->add_option("--db", trainees->db, "the session database");
+  addSourceOptions(t, trainees->source);
   t->add_option("--json", trainees->jsonPath, "also write them as JSON");
 
   auto report = std::make_shared<ListOptions>();
   CLI::App* r = app.add_subcommand("report", "A trainee's progress across scored sessions");
-  r->add_option("--trainee", report->trainee, "whose")->required();
-  r->add_option("--db", report->db, "the session database");
+  CLI::Option* cohort = r->add_flag(
+      "--cohort", report->cohort,
+      "every trainee's first, last and best scores, across the stations (one per line)");
+  r->add_option("--trainee", report->trainee, "whose")->excludes(cohort);
+  addSourceOptions(r, report->source);
   r->add_option("--json", report->jsonPath, "export as JSON");
   r->add_option("--csv", report->csvPath, "export as CSV");
 
   auto samples = std::make_shared<ListOptions>();
   CLI::App* d = app.add_subcommand("samples", "Dump a session's recorded ticks as CSV or JSON");
-  d->add_option("session", samples->session, "the session's id")->required();
-  d->add_option("--db", samples->db, "the session database");
+  d->add_option("session", samples->session, "the session's id or uuid")->required();
+  addSourceOptions(d, samples->source);
   d->add_option("--csv", samples->csvPath, "write them as CSV (default: CSV on stdout)");
   d->add_option("--json", samples->jsonPath, "write them as JSON");
 
