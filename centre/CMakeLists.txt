@@ -7,6 +7,7 @@ add_library(palpa_centre
   src/centre_db.cpp
   src/centre_schema.cpp
   src/session_upload.cpp
+  src/scoring_queue.cpp
   src/station_sync.cpp
 )
 target_include_directories(palpa_centre PUBLIC include)

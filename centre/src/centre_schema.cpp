@@ -111,7 +111,8 @@ CREATE TABLE metrics (
 //   see what is already there). Row-level security limits it to the sessions whose
 //   station_id is its login's in station_logins, and their samples, events and metrics.
 // - palpa_instructor reads everything.
-// - palpa_worker reads everything and writes only a session's score and its lease.
+// - palpa_worker reads everything and writes only a session's score and its lease, and the
+//   session's metrics, which a scoring replaces (DELETE, then INSERT) with its own.
 // The owner (the migrating role) is not subject to the policies.
 const char* rolesV1Sql() {
   return R"sql(
@@ -140,6 +141,7 @@ GRANT USAGE ON SEQUENCE trainees_id_seq, sessions_id_seq TO palpa_station;
 GRANT SELECT ON ALL TABLES IN SCHEMA public TO palpa_instructor, palpa_worker;
 GRANT UPDATE (score, breakdown, scored_at, claimed_by, claimed_until) ON sessions
   TO palpa_worker;
+GRANT INSERT, DELETE ON metrics TO palpa_worker;
 
 ALTER TABLE sessions ENABLE ROW LEVEL SECURITY;
 CREATE POLICY station_own ON sessions TO palpa_station
@@ -164,6 +166,10 @@ std::string childPoliciesSql() {
     sql += "CREATE POLICY readers ON " + t +
            " FOR SELECT TO palpa_instructor, palpa_worker USING (true);\n";
   }
+  // A scoring worker replaces a session's metrics (ScoringQueue::finish).
+  sql +=
+      "CREATE POLICY worker_replaces ON metrics FOR DELETE TO palpa_worker USING (true);\n"
+      "CREATE POLICY worker_writes ON metrics FOR INSERT TO palpa_worker WITH CHECK (true);\n";
   return sql;
 }
 
