@@ -141,6 +141,12 @@ endif()
 add_executable(palpa_haptics_bench bench/haptics_bench.cpp)
 target_link_libraries(palpa_haptics_bench PRIVATE palpa_haptics benchmark::benchmark)
 
+# palpa sync's upload rate into a local PostgreSQL server the bench starts itself (samples/s;
+# the issue asks >= 500,000).
+add_executable(palpa_centre_bench bench/centre_bench.cpp support/postgres_server.cpp)
+target_include_directories(palpa_centre_bench PRIVATE support)
+target_link_libraries(palpa_centre_bench PRIVATE palpa_centre PkgConfig::PQ benchmark::benchmark)
+
 # The recorder's write rate into a database file (samples/s; needs >= 50,000).
 add_executable(palpa_recorder_bench bench/recorder_bench.cpp)
 target_link_libraries(palpa_recorder_bench PRIVATE palpa_data benchmark::benchmark)

@@ -1,0 +1,191 @@
+// palpa sync's throughput: SessionUploader::upload of one 30 s session (30,000 samples at
+// 1 kHz, one hand) recorded into a station's SQLite store, into a local PostgreSQL server the
+// bench starts itself (tests/support/postgres_server.h: Unix socket, fsync off). The issue's
+// target: at least 500,000 samples/s. The session is read from the store once, outside the
+// timing; each iteration uploads it into an empty database (the tables are truncated between
+// iterations, outside the timing too). Args: 0 uploads as the owner, 1 as a palpa_station
+// login, whose every sample row passes the row-level security check (what a station does).
+// Wall time: most of the work is the server's, in another process.
+#include <benchmark/benchmark.h>
+#include <libpq-fe.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <filesystem>
+#include <memory>
+#include <stdexcept>
+#include <string>
+
+#include "palpa/centre/centre_schema.h"
+#include "palpa/centre/session_upload.h"
+#include "palpa/data/session_store.h"
+#include "postgres_server.h"
+
+namespace palpa::centre {
+namespace {
+
+constexpr std::uint64_t kSamples = 30000;  // 30 s at the servo's 1 kHz
+constexpr const char* kDatabase = "bench";
+constexpr const char* kStationLogin = "bench_station";
+
+// A grasp in progress, as recorder_bench's: every double has a full mantissa, as a real
+// recording's do (short decimals would flatter the text COPY).
+core::ServoSample sampleAt(std::uint64_t tick) {
+  const double t = static_cast<double>(tick) * 1e-3;
+  core::ServoSample s;
+  s.tick = tick;
+  s.time_s = t;
+  for (int i = 0; i < 3; ++i) {
+    const double phase = t + 2.0 * static_cast<double>(i);
+    s.position_mm[i] = 30.0 * std::sin(phase);
+    s.force_mN[i] = 800.0 * std::cos(phase);
+    s.torque_mNmm[i] = 50.0 * std::sin(3.0 * phase);
+    s.simForce_mN[i] = 1.01 * s.force_mN[i];
+    s.simTorque_mNmm[i] = 1.01 * s.torque_mNmm[i];
+    s.contact_mm[i] = 0.5 * s.position_mm[i];
+  }
+  s.orientation[0] = std::cos(0.5 * t);
+  s.orientation[3] = std::sin(0.5 * t);
+  s.buttons = 1;
+  s.tool = core::ToolState::Grasping;
+  s.period_us = 1000.0f + static_cast<float>(tick % 7);
+  s.busy_us = 120.0f + static_cast<float>(tick % 11);
+  s.graspId = 1 + tick / 5000;
+  s.maxStrain = 0.05 + 0.01 * std::sin(t);
+  s.cgIterations = static_cast<std::uint32_t>(8 + tick % 13);
+  s.grip_mN = 900.0 + 100.0 * std::sin(2.0 * t);
+  s.damage = 1e-4 * t;
+  s.hand = 0;
+  return s;
+}
+
+void exec(PGconn* conn, const std::string& sql) {
+  PGresult* r = PQexec(conn, sql.c_str());
+  const ExecStatusType status = PQresultStatus(r);
+  const std::string message = PQresultErrorMessage(r);
+  PQclear(r);
+  if (status != PGRES_COMMAND_OK && status != PGRES_TUPLES_OK) {
+    throw std::runtime_error(sql + ": " + message);
+  }
+}
+
+// The server, its database and the session, made once for every benchmark of the run.
+struct Fixture {
+  Fixture() {
+    const std::filesystem::path dir =
+        std::filesystem::temp_directory_path() / ("palpa_centre_bench_" + std::to_string(getpid()));
+    std::filesystem::remove_all(dir);
+    std::filesystem::create_directories(dir);
+    {
+      data::SessionStore store((dir / "station.db").string());
+      data::SessionStart start;
+      start.trainee = "bench";
+      start.organ = "liver";
+      start.organJson = R"({"young_modulus_kPa":5.2})";
+      start.device = "scripted";
+      start.appVersion = "bench";
+      const std::int64_t id = store.beginSession(start);
+      std::vector<core::ServoSample> batch;
+      for (std::uint64_t k = 0; k < kSamples; ++k) {
+        batch.push_back(sampleAt(k));
+        if (batch.size() == 1000 || k + 1 == kSamples) {
+          store.appendSamples(id, batch);
+          batch.clear();
+        }
+      }
+      const data::SessionEvent events[] = {{1000, "grasp_start", "grasp 1"},
+                                           {29000000, "grasp_end", "grasp 1"}};
+      store.addEvents(id, events);
+      store.endSession(id, "completed");
+      session.info = store.session(id);
+      session.samples = store.samples(id);
+      session.events = store.events(id);
+      session.metrics = store.metrics(id);
+      session.breakdownJson = store.breakdown(id);
+    }
+    std::filesystem::remove_all(dir);
+
+    PGconn* admin = PQconnectdb(server.url().c_str());
+    exec(admin, std::string("CREATE DATABASE ") + kDatabase);
+    PQfinish(admin);
+    CentreDb(server.url(kDatabase)).migrate();
+    owner = PQconnectdb(server.url(kDatabase).c_str());
+    exec(owner, std::string("CREATE ROLE ") + kStationLogin + " LOGIN IN ROLE palpa_station");
+    exec(owner, "INSERT INTO stations (id) VALUES ('" + session.info.station + "')");
+    exec(owner, std::string("INSERT INTO station_logins (login, station_id) VALUES ('") +
+                    kStationLogin + "', '" + session.info.station + "')");
+  }
+  ~Fixture() { PQfinish(owner); }
+
+  // Empties the session tables (the stations and logins stay): the next upload is a first one.
+  void clear() { exec(owner, "TRUNCATE sessions, samples, events, metrics, trainees"); }
+
+  test::PostgresServer server;
+  SessionUpload session;
+  PGconn* owner = nullptr;
+};
+
+Fixture& fixture() {
+  static Fixture f;
+  return f;
+}
+
+void BM_UploadSession(benchmark::State& state) {
+  Fixture& f = fixture();
+  const bool asStation = state.range(0) == 1;
+  f.clear();
+  SessionUploader uploader(asStation ? f.server.url(kDatabase, kStationLogin)
+                                     : f.server.url(kDatabase));
+  std::int64_t uploaded = 0;
+  for (auto _ : state) {
+    try {
+      if (uploader.upload(f.session) != UploadStatus::Sent) {
+        state.SkipWithError("the session was already there");
+        break;
+      }
+    } catch (const std::exception& e) {
+      // Reported in the bench's output, so a failing upload is seen, not a crash.
+      state.SkipWithError(e.what());
+      break;
+    }
+    uploaded += static_cast<std::int64_t>(f.session.samples.size());
+    state.PauseTiming();
+    f.clear();
+    state.ResumeTiming();
+  }
+  state.SetLabel(asStation ? "as a palpa_station login" : "as the owner");
+  state.SetItemsProcessed(uploaded);
+  state.counters["samples_per_s"] =
+      benchmark::Counter(static_cast<double>(uploaded), benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_UploadSession)
+    ->ArgName("station")
+    ->Arg(0)
+    ->Arg(1)
+    ->UseRealTime()
+    ->Unit(benchmark::kMillisecond);
+
+// The upload's own side alone: the COPY text of the session's samples, as appendSampleLine
+// formats it, without sending it. What the client costs of the figure above.
+void BM_FormatSamples(benchmark::State& state) {
+  Fixture& f = fixture();
+  std::string text;
+  for (auto _ : state) {
+    text.clear();
+    for (const core::ServoSample& s : f.session.samples) {
+      appendSampleLine(text, f.session.info.uuid, s);
+    }
+    benchmark::DoNotOptimize(text.data());
+  }
+  state.counters["samples_per_s"] = benchmark::Counter(
+      static_cast<double>(state.iterations()) * static_cast<double>(f.session.samples.size()),
+      benchmark::Counter::kIsRate);
+  state.counters["bytes_per_sample"] =
+      static_cast<double>(text.size()) / static_cast<double>(f.session.samples.size());
+}
+BENCHMARK(BM_FormatSamples)->Unit(benchmark::kMillisecond);
+
+}  // namespace
+}  // namespace palpa::centre
+
+BENCHMARK_MAIN();
