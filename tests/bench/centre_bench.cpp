@@ -4,7 +4,9 @@
 // target: at least 500,000 samples/s. The session is read from the store once, outside the
 // timing; each iteration uploads it into an empty database (the tables are truncated between
 // iterations, outside the timing too). Args: 0 uploads as the owner, 1 as a palpa_station
-// login, whose every sample row passes the row-level security check (what a station does).
+// login (what a station does). The second is refused today: PostgreSQL's COPY FROM does not
+// run on a table with row-level security for the role (samples, events and metrics have it
+// for palpa_station), so the bench reports that error until the upload or the schema changes.
 // Wall time: most of the work is the server's, in another process.
 #include <benchmark/benchmark.h>
 #include <libpq-fe.h>
@@ -125,33 +127,46 @@ struct Fixture {
   PGconn* owner = nullptr;
 };
 
-Fixture& fixture() {
-  static Fixture f;
-  return f;
+// The fixture, or null (the run's benchmarks skipped with the reason) if it could not be made:
+// an exception out of a benchmark would end the process without stopping the server.
+Fixture* fixture(benchmark::State& state) {
+  static std::string error;
+  static std::unique_ptr<Fixture> f = [] {
+    try {
+      return std::make_unique<Fixture>();
+    } catch (const std::exception& e) {
+      error = e.what();
+      return std::unique_ptr<Fixture>();
+    }
+  }();
+  if (f == nullptr) state.SkipWithError(error.c_str());
+  return f.get();
 }
 
 void BM_UploadSession(benchmark::State& state) {
-  Fixture& f = fixture();
+  Fixture* fixturePtr = fixture(state);
+  if (fixturePtr == nullptr) return;
+  Fixture& f = *fixturePtr;
   const bool asStation = state.range(0) == 1;
-  f.clear();
-  SessionUploader uploader(asStation ? f.server.url(kDatabase, kStationLogin)
-                                     : f.server.url(kDatabase));
   std::int64_t uploaded = 0;
-  for (auto _ : state) {
-    try {
+  try {
+    f.clear();
+    SessionUploader uploader(asStation ? f.server.url(kDatabase, kStationLogin)
+                                       : f.server.url(kDatabase));
+    for (auto _ : state) {
       if (uploader.upload(f.session) != UploadStatus::Sent) {
         state.SkipWithError("the session was already there");
         break;
       }
-    } catch (const std::exception& e) {
-      // Reported in the bench's output, so a failing upload is seen, not a crash.
-      state.SkipWithError(e.what());
-      break;
+      uploaded += static_cast<std::int64_t>(f.session.samples.size());
+      state.PauseTiming();
+      f.clear();
+      state.ResumeTiming();
     }
-    uploaded += static_cast<std::int64_t>(f.session.samples.size());
-    state.PauseTiming();
-    f.clear();
-    state.ResumeTiming();
+  } catch (const std::exception& e) {
+    // Reported in the bench's output, so a failing upload is seen, not a crash.
+    state.SkipWithError(e.what());
+    return;
   }
   state.SetLabel(asStation ? "as a palpa_station login" : "as the owner");
   state.SetItemsProcessed(uploaded);
@@ -168,7 +183,9 @@ BENCHMARK(BM_UploadSession)
 // The upload's own side alone: the COPY text of the session's samples, as appendSampleLine
 // formats it, without sending it. What the client costs of the figure above.
 void BM_FormatSamples(benchmark::State& state) {
-  Fixture& f = fixture();
+  Fixture* fixturePtr = fixture(state);
+  if (fixturePtr == nullptr) return;
+  const Fixture& f = *fixturePtr;
   std::string text;
   for (auto _ : state) {
     text.clear();
