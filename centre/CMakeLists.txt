@@ -9,6 +9,7 @@ add_library(palpa_centre
   src/pg_connection.cpp
   src/centre_source.cpp
   src/session_upload.cpp
+  src/scoring_queue.cpp
   src/station_sync.cpp
 )
 target_include_directories(palpa_centre PUBLIC include)

@@ -58,6 +58,7 @@ target_sources(palpa_data_tests PRIVATE data/sample_spill_test.cpp)
 # folder (tests/support/postgres_server.h). The samples test reads data's kSampleFields.
 set(PALPA_TEST_LIBS palpa_centre)
 palpa_test(palpa_centre_tests centre/centre_schema_test.cpp centre/station_sync_test.cpp
+  centre/scoring_queue_test.cpp
   support/postgres_server.cpp)
 target_include_directories(palpa_centre_tests PRIVATE ${PROJECT_SOURCE_DIR}/data/include)
 target_link_libraries(palpa_centre_tests PRIVATE PkgConfig::PQXX PkgConfig::PQ SQLite::SQLite3
@@ -141,6 +142,12 @@ endif()
 
 add_executable(palpa_haptics_bench bench/haptics_bench.cpp)
 target_link_libraries(palpa_haptics_bench PRIVATE palpa_haptics benchmark::benchmark)
+
+# palpa sync's upload rate into a local PostgreSQL server the bench starts itself (samples/s;
+# the issue asks >= 500,000).
+add_executable(palpa_centre_bench bench/centre_bench.cpp support/postgres_server.cpp)
+target_include_directories(palpa_centre_bench PRIVATE support)
+target_link_libraries(palpa_centre_bench PRIVATE palpa_centre PkgConfig::PQ benchmark::benchmark)
 
 # The recorder's write rate into a database file (samples/s; needs >= 50,000).
 add_executable(palpa_recorder_bench bench/recorder_bench.cpp)
