@@ -71,10 +71,12 @@ CREATE INDEX sessions_unscored ON sessions (started) WHERE score IS NULL;
 // NULL (unsigned bits kept through the int64 cast, as in SQLite), Real ones DOUBLE PRECISION
 // and nullable: the station stores NaN as NULL and uploads it so. Names are unquoted, so
 // PostgreSQL folds them to lower case (fx_mN is fx_mn); unquoted queries find them either way.
+// No foreign key: PostgreSQL checks one row at a time, a third of a COPY's time; the
+// statement's check of its rows' sessions (childChecksSql) takes its place.
 std::string samplesSql() {
   std::string sql =
       "CREATE TABLE samples (\n"
-      "  session_uuid UUID NOT NULL REFERENCES sessions(uuid) ON DELETE CASCADE,\n";
+      "  session_uuid UUID NOT NULL,\n";
   for (const data::SampleField& field : data::kSampleFields) {
     sql += std::string("  ") + field.column +
            (field.kind == data::SampleKind::Real ? " DOUBLE PRECISION" : " BIGINT NOT NULL") +
@@ -107,9 +109,11 @@ CREATE TABLE metrics (
 // one. Roles belong to the whole cluster, so they are created only when absent (another
 // database of the cluster may have made them); the grants are this database's.
 // - palpa_station uploads: INSERT on the session tables, SELECT on what the sync reads back
-//   (the stations, the trainees to find an id by name, its own sessions and their rows to
-//   see what is already there). Row-level security limits it to the sessions whose
-//   station_id is its login's in station_logins, and their samples, events and metrics.
+//   (the stations, the trainees to find an id by name, its own sessions to see what is
+//   already there). Row-level security limits its sessions to those whose station_id is its
+//   login's in station_logins; its samples, events and metrics to rows of those sessions, by
+//   the statement check of childChecksSql (COPY refuses tables under row-level security). It
+//   cannot read any session's samples, events or metrics, its own included.
 // - palpa_instructor reads everything.
 // - palpa_worker reads everything and writes only a session's score and its lease, and the
 //   session's metrics, which a scoring replaces (DELETE, then INSERT) with its own.
@@ -134,7 +138,8 @@ $$;
 
 GRANT USAGE ON SCHEMA public TO palpa_station, palpa_instructor, palpa_worker;
 
-GRANT SELECT, INSERT ON stations, trainees, sessions, samples, events, metrics TO palpa_station;
+GRANT SELECT, INSERT ON stations, trainees, sessions TO palpa_station;
+GRANT INSERT ON samples, events, metrics TO palpa_station;
 GRANT SELECT ON station_logins TO palpa_station;
 GRANT USAGE ON SEQUENCE trainees_id_seq, sessions_id_seq TO palpa_station;
 
@@ -153,23 +158,29 @@ CREATE POLICY worker_scores ON sessions FOR UPDATE TO palpa_worker USING (true) 
 )sql";
 }
 
-// A station's rows of samples, events and metrics: those of a session it can see, which the
-// sessions' own policy limits to its own.
-std::string childPoliciesSql() {
-  std::string sql;
+// Rows of samples, events and metrics only for a session the inserting role can see: for a
+// station, by the sessions' row-level security, one of its own; for the owner and a worker,
+// any that exists. Checked once per statement over all its rows (a COPY's too), as the
+// inserting role (SECURITY INVOKER), so a station cannot add rows to another's session.
+std::string childChecksSql() {
+  std::string sql = R"sql(
+CREATE FUNCTION palpa_rows_of_visible_sessions() RETURNS trigger LANGUAGE plpgsql AS $$
+BEGIN
+  IF EXISTS (SELECT 1 FROM new_rows n
+             WHERE NOT EXISTS (SELECT 1 FROM sessions s WHERE s.uuid = n.session_uuid)) THEN
+    RAISE EXCEPTION 'rows of % for a session that is not there or not this role''s',
+      TG_TABLE_NAME USING ERRCODE = 'insufficient_privilege';
+  END IF;
+  RETURN NULL;
+END
+$$;
+)sql";
   for (const char* table : {"samples", "events", "metrics"}) {
-    const std::string t = table;
-    const std::string own = "EXISTS (SELECT 1 FROM sessions s WHERE s.uuid = session_uuid)";
-    sql += "ALTER TABLE " + t + " ENABLE ROW LEVEL SECURITY;\n";
-    sql += "CREATE POLICY station_own ON " + t + " TO palpa_station USING (" + own +
-           ") WITH CHECK (" + own + ");\n";
-    sql += "CREATE POLICY readers ON " + t +
-           " FOR SELECT TO palpa_instructor, palpa_worker USING (true);\n";
+    sql += std::string("CREATE TRIGGER ") + table + "_of_visible_sessions AFTER INSERT ON " +
+           table +
+           " REFERENCING NEW TABLE AS new_rows FOR EACH STATEMENT EXECUTE FUNCTION "
+           "palpa_rows_of_visible_sessions();\n";
   }
-  // A scoring worker replaces a session's metrics (ScoringQueue::finish).
-  sql +=
-      "CREATE POLICY worker_replaces ON metrics FOR DELETE TO palpa_worker USING (true);\n"
-      "CREATE POLICY worker_writes ON metrics FOR INSERT TO palpa_worker WITH CHECK (true);\n";
   return sql;
 }
 
@@ -178,7 +189,7 @@ std::string childPoliciesSql() {
 std::string centreMigrationSql(int version) {
   if (version == 1) {
     return std::string(tablesV1Sql()) + samplesSql() + eventsMetricsV1Sql() + rolesV1Sql() +
-           childPoliciesSql();
+           childChecksSql();
   }
   return {};
 }

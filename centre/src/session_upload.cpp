@@ -1,7 +1,10 @@
 #include "palpa/centre/session_upload.h"
 
+#include <array>
+#include <bit>
 #include <charconv>
 #include <cmath>
+#include <cstring>
 #include <optional>
 
 #include "palpa/centre/centre_schema.h"
@@ -64,13 +67,73 @@ void appendCopyText(std::string& out, const std::string& text) {
   }
 }
 
-void appendSampleLine(std::string& out, const std::string& uuid, const core::ServoSample& s) {
-  out += uuid;
+namespace {
+
+// PostgreSQL's binary COPY is big-endian.
+char* put16(char* at, std::uint16_t v) {
+  at[0] = static_cast<char>(v >> 8);
+  at[1] = static_cast<char>(v);
+  return at + 2;
+}
+
+char* put32(char* at, std::uint32_t v) {
+  for (int k = 3; k >= 0; --k) *at++ = static_cast<char>(v >> (8 * k));
+  return at;
+}
+
+char* put64(char* at, std::uint64_t v) {
+  for (int k = 7; k >= 0; --k) *at++ = static_cast<char>(v >> (8 * k));
+  return at;
+}
+
+}  // namespace
+
+bool parseUuid(const std::string& text, std::array<unsigned char, 16>& out) {
+  if (text.size() != 36) return false;
+  int n = 0;
+  for (std::size_t k = 0; k < text.size(); ++k) {
+    const char c = text[k];
+    if (k == 8 || k == 13 || k == 18 || k == 23) {
+      if (c != '-') return false;
+      continue;
+    }
+    const int digit = c >= '0' && c <= '9'   ? c - '0'
+                      : c >= 'a' && c <= 'f' ? c - 'a' + 10
+                      : c >= 'A' && c <= 'F' ? c - 'A' + 10
+                                             : -1;
+    if (digit < 0) return false;
+    if (n % 2 == 0) {
+      out[n / 2] = static_cast<unsigned char>(digit << 4);
+    } else {
+      out[n / 2] = static_cast<unsigned char>(out[n / 2] | digit);
+    }
+    ++n;
+  }
+  return n == 32;
+}
+
+void appendSampleRow(std::string& out, const std::array<unsigned char, 16>& uuid,
+                     const core::ServoSample& s) {
+  // 2 + (4 + 16) + 36 x (4 + 8) bytes: the field count, the uuid, every column.
+  char row[2 + 20 + 12 * data::kSampleFieldCount];
+  char* at = put16(row, static_cast<std::uint16_t>(1 + data::kSampleFieldCount));
+  at = put32(at, 16);
+  std::memcpy(at, uuid.data(), 16);
+  at += 16;
   data::visitSample(s, [&](int, auto value) {
-    out += '\t';
-    appendNumber(out, value);
+    if constexpr (std::is_same_v<decltype(value), double>) {
+      if (std::isnan(value)) {
+        at = put32(at, 0xffffffffu);  // -1: NULL, as the station stores NaN
+        return;
+      }
+      at = put32(at, 8);
+      at = put64(at, std::bit_cast<std::uint64_t>(value));
+    } else {
+      at = put32(at, 8);
+      at = put64(at, static_cast<std::uint64_t>(value));
+    }
   });
-  out += '\n';
+  out.append(row, static_cast<std::size_t>(at - row));
 }
 
 namespace {
@@ -91,9 +154,9 @@ void putCopyData(const PgConnection& pg, const std::string& text) {
 // COPY table (columns) FROM STDIN, with the rows `fill` appends to its buffer in pieces.
 template <class Fill>
 void copyRows(const PgConnection& pg, const std::string& table, const std::string& columns,
-              Fill&& fill) {
+              const std::string& format, Fill&& fill) {
   const std::string what = "copying the session's " + table;
-  pg.exec(what, "COPY " + table + " (" + columns + ") FROM STDIN", {}, PGRES_COPY_IN);
+  pg.exec(what, "COPY " + table + " (" + columns + ") FROM STDIN" + format, {}, PGRES_COPY_IN);
   std::string buffer;
   buffer.reserve(kCopyChunkBytes + 4096);
   fill(buffer, [&] {
@@ -153,39 +216,47 @@ UploadStatus SessionUploader::upload(const SessionUpload& session) {
       pg.exec(what, "ROLLBACK");
       return UploadStatus::AlreadyThere;
     }
-    copyRows(pg, "samples", "session_uuid, " + data::sampleColumnList(),
+    // The samples in binary: the server takes doubles as they are, with no parsing.
+    std::array<unsigned char, 16> uuid{};
+    if (!parseUuid(s.uuid, uuid)) throw LoadError(pg.url(), 0, what + ": not a uuid");
+    copyRows(pg, "samples", "session_uuid, " + data::sampleColumnList(), " WITH (FORMAT binary)",
              [&](std::string& out, auto&& flush) {
+               // The signature, no flags, no header extension.
+               out.append("PGCOPY\n\377\r\n\0\0\0\0\0\0\0\0\0", 19);
                for (const core::ServoSample& sample : session.samples) {
-                 appendSampleLine(out, s.uuid, sample);
+                 appendSampleRow(out, uuid, sample);
+                 flush();
+               }
+               out.append("\377\377", 2);  // the trailer: a field count of -1
+             });
+    copyRows(pg, "events", "session_uuid, t_us, kind, detail", "",
+             [&](std::string& out, auto&& flush) {
+               for (const data::SessionEvent& e : session.events) {
+                 out += s.uuid;
+                 out += '\t';
+                 appendNumber(out, e.t_us);
+                 out += '\t';
+                 appendCopyText(out, e.kind);
+                 out += '\t';
+                 appendCopyText(out, e.detail);
+                 out += '\n';
                  flush();
                }
              });
-    copyRows(pg, "events", "session_uuid, t_us, kind, detail", [&](std::string& out, auto&& flush) {
-      for (const data::SessionEvent& e : session.events) {
-        out += s.uuid;
-        out += '\t';
-        appendNumber(out, e.t_us);
-        out += '\t';
-        appendCopyText(out, e.kind);
-        out += '\t';
-        appendCopyText(out, e.detail);
-        out += '\n';
-        flush();
-      }
-    });
-    copyRows(pg, "metrics", "session_uuid, name, value, unit", [&](std::string& out, auto&& flush) {
-      for (const data::Metric& m : session.metrics) {
-        out += s.uuid;
-        out += '\t';
-        appendCopyText(out, m.name);
-        out += '\t';
-        appendNumber(out, m.value);
-        out += '\t';
-        appendCopyText(out, m.unit);
-        out += '\n';
-        flush();
-      }
-    });
+    copyRows(pg, "metrics", "session_uuid, name, value, unit", "",
+             [&](std::string& out, auto&& flush) {
+               for (const data::Metric& m : session.metrics) {
+                 out += s.uuid;
+                 out += '\t';
+                 appendCopyText(out, m.name);
+                 out += '\t';
+                 appendNumber(out, m.value);
+                 out += '\t';
+                 appendCopyText(out, m.unit);
+                 out += '\n';
+                 flush();
+               }
+             });
     pg.exec(what, "COMMIT");
   } catch (...) {
     // The transaction, if still open, goes whole: nothing of the session stays.

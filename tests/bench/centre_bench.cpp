@@ -4,14 +4,13 @@
 // target: at least 500,000 samples/s. The session is read from the store once, outside the
 // timing; each iteration uploads it into an empty database (the tables are truncated between
 // iterations, outside the timing too). Args: 0 uploads as the owner, 1 as a palpa_station
-// login (what a station does). The second is refused today: PostgreSQL's COPY FROM does not
-// run on a table with row-level security for the role (samples, events and metrics have it
-// for palpa_station), so the bench reports that error until the upload or the schema changes.
+// login (what a station does: its rows checked against its sessions once per statement).
 // Wall time: most of the work is the server's, in another process.
 #include <benchmark/benchmark.h>
 #include <libpq-fe.h>
 #include <unistd.h>
 
+#include <array>
 #include <cmath>
 #include <filesystem>
 #include <memory>
@@ -180,18 +179,18 @@ BENCHMARK(BM_UploadSession)
     ->UseRealTime()
     ->Unit(benchmark::kMillisecond);
 
-// The upload's own side alone: the COPY text of the session's samples, as appendSampleLine
-// formats it, without sending it. What the client costs of the figure above.
+// The upload's own side alone: the binary COPY rows of the session's samples, as
+// appendSampleRow writes them, without sending them. What the client costs of the figure above.
 void BM_FormatSamples(benchmark::State& state) {
   Fixture* fixturePtr = fixture(state);
   if (fixturePtr == nullptr) return;
   const Fixture& f = *fixturePtr;
   std::string text;
+  std::array<unsigned char, 16> uuid{};
+  parseUuid(f.session.info.uuid, uuid);
   for (auto _ : state) {
     text.clear();
-    for (const core::ServoSample& s : f.session.samples) {
-      appendSampleLine(text, f.session.info.uuid, s);
-    }
+    for (const core::ServoSample& s : f.session.samples) appendSampleRow(text, uuid, s);
     benchmark::DoNotOptimize(text.data());
   }
   state.counters["samples_per_s"] = benchmark::Counter(

@@ -234,14 +234,18 @@ TEST_F(CentreSchemaTest, StationCannotInsertAnotherStationsSession) {
                  pqxx::insufficient_privilege);
   }
   {
-    // Nor can it add samples to the other station's session, nor see it.
+    // Nor can it see the other station's session, nor add events to it.
     pqxx::work w(station);
     EXPECT_EQ(w.exec1("SELECT count(*) FROM sessions")[0].as<int>(), 0);
-    EXPECT_EQ(w.exec1("SELECT count(*) FROM samples")[0].as<int>(), 0);
     EXPECT_THROW(w.exec_params0("INSERT INTO events (session_uuid, t_us, kind) VALUES ($1, 0, "
                                 "'grasp')",
                                 kStationASession),
                  pqxx::insufficient_privilege);
+  }
+  {
+    // Nor read any samples (its own included: reading is the instructors').
+    pqxx::work w(station);
+    EXPECT_THROW(w.exec1("SELECT count(*) FROM samples"), pqxx::insufficient_privilege);
   }
   {
     // Nor map itself to the other station.

@@ -213,6 +213,34 @@ TEST_F(StationSyncTest, TheCentreReadsBackWhatAStationSent) {
             nlohmann::json::parse(R"({"items":[1]})"));
 }
 
+// A station's own login (row-level security on, as in a centre) sends its sessions whole, by
+// COPY, and cannot send another station's: its rows for them are refused.
+TEST_F(StationSyncTest, AStationsLoginSendsItsOwnSessionsAndNoOtherStations) {
+  TempDir dir;
+  SessionStore mine(dir.file("mine.db")), theirs(dir.file("theirs.db"));
+  recordSession(mine, "Ada", 5000, "completed");
+  recordSession(theirs, "Grace", 10, "completed");
+  {
+    pqxx::connection owner(url());
+    pqxx::work w(owner);
+    w.exec0(
+        "DO $$ BEGIN IF NOT EXISTS (SELECT 1 FROM pg_roles WHERE rolname = 'station_login') "
+        "THEN CREATE ROLE station_login LOGIN IN ROLE palpa_station; END IF; END $$");
+    w.exec_params0("INSERT INTO stations (id) VALUES ($1)", mine.stationId());
+    w.exec_params0("INSERT INTO station_logins (login, station_id) VALUES ('station_login', $1)",
+                   mine.stationId());
+    w.commit();
+  }
+  SessionUploader station(s_server->url(m_database, "station_login"));
+  const SyncReport sent = syncStation(mine, station);
+  EXPECT_EQ(sent.sent, 1);
+  EXPECT_EQ(sent.samples, 5000u);
+  EXPECT_EQ(syncStation(mine, station).alreadyThere, 1);
+  EXPECT_THROW(syncStation(theirs, station), LoadError);
+  EXPECT_EQ(count("SELECT count(*) FROM sessions"), 1);
+  EXPECT_EQ(count("SELECT count(*) FROM samples"), 5000);
+}
+
 // kill -9 of a sync while the server is taking a session's samples: the session's
 // transaction never commits, so none of it is there, and the rerun sends it whole.
 TEST_F(StationSyncTest, ASyncKilledMidCopyLeavesNothingAndTheRerunCompletesIt) {

@@ -2,6 +2,7 @@
 
 // Sending one station session to the centre server: everything about it in one transaction,
 // its samples by COPY, so that the server has it whole or not at all.
+#include <array>
 #include <memory>
 #include <string>
 #include <vector>
@@ -46,9 +47,12 @@ class SessionUploader {
 
 // The COPY text format's escaping of one field: backslash, tab, newline and carriage return.
 void appendCopyText(std::string& out, const std::string& text);
-// One sample's COPY line (session uuid, then kSampleFields' columns, tab-separated, ending in a
-// newline), appended to `out`: integers exact, doubles in their shortest exact form, NaN as
-// NULL (\N, as the station stores it), infinities as PostgreSQL spells them.
-void appendSampleLine(std::string& out, const std::string& uuid, const core::ServoSample& s);
+// A uuid's 16 bytes from its 36-character text; false if it is not one.
+bool parseUuid(const std::string& text, std::array<unsigned char, 16>& out);
+// One sample's row of a binary COPY (the session's uuid, then kSampleFields' columns, each
+// big-endian), appended to `out`: integers and doubles bit for bit, NaN as NULL, as the
+// station stores it.
+void appendSampleRow(std::string& out, const std::array<unsigned char, 16>& uuid,
+                     const core::ServoSample& s);
 
 }  // namespace palpa::centre
