@@ -1,3 +1,4 @@
+#include <unistd.h>
 #include <atomic>
 #include <chrono>
 #include <csignal>
@@ -13,6 +14,8 @@
 #include "commands.h"
 #include "json_file.h"
 #include "organ_options.h"
+#include "palpa/centre/centre_source.h"
+#include "palpa/centre/scoring_queue.h"
 #include "palpa/core/load_error.h"
 #include "palpa/data/metrics.h"
 #include "palpa/data/recorder.h"
@@ -43,7 +46,10 @@ struct ScoreOptions {
   std::string organ;
   MeshSourceOptions source;
   std::string db;
-  std::string server;  // --all: the centre's sessions instead
+  std::string server;   // --all: the centre's sessions instead
+  bool worker = false;  // --all --server: claim the unscored ones, beside other workers
+  double lease_s = 60.0;
+  double idle_s = 0.0;  // --worker: how long to wait for new sessions once none is left
   bool realtime = false;
   bool rough = false;  // play the scenario's rough script instead of its careful one
   bool all = false;
@@ -320,6 +326,91 @@ int runScoreAll(const ScoreOptions& o) {
   return failed.load() > 0 ? 1 : 0;
 }
 
+// A scoring worker on the centre: claims the unscored sessions one at a time (beside other
+// workers, on other machines too), scores each from its recorded scenario and writes the score
+// only while its claim holds; `jobs` threads, each its own worker. Ends when none is left.
+int runScoreWorker(const ScoreOptions& o) {
+  char host[256] = "station";
+  gethostname(host, sizeof host - 1);
+  const std::string me = std::string(host) + ":" + std::to_string(getpid());
+  std::size_t total = 0;
+  std::string where;
+  {
+    const centre::CentreSource centre(o.server);
+    where = centre.where();
+    for (const data::SessionInfo& s : centre.sessions()) {
+      if (!s.score && (s.status == "completed" || s.status == "interrupted")) ++total;
+    }
+  }
+  std::atomic<std::size_t> done{0}, failed{0}, lost{0};
+  std::mutex printMutex;
+  auto progress = [&] {
+    const std::size_t n = done.load();
+    const int width = 30;
+    const int filled = total == 0 ? width : static_cast<int>(width * std::min(n, total) / total);
+    std::fprintf(stderr, "\r[%s%s] %zu/%zu", std::string(filled, '#').c_str(),
+                 std::string(width - filled, ' ').c_str(), n, total);
+  };
+  auto worker = [&](int j) {
+    centre::ScoringQueue queue(o.server, me + "/" + std::to_string(j), o.lease_s);
+    const centre::CentreSource centre(o.server);
+    // With nothing to claim, look again every 0.2 s until idle_s has passed without work.
+    auto next = [&]() -> std::optional<centre::Claim> {
+      const auto giveUp =
+          std::chrono::steady_clock::now() + std::chrono::duration<double>(o.idle_s);
+      for (;;) {
+        std::optional<centre::Claim> claim = queue.claimNext();
+        if (claim || std::chrono::steady_clock::now() >= giveUp) return claim;
+        std::this_thread::sleep_for(std::chrono::milliseconds(200));
+      }
+    };
+    while (const std::optional<centre::Claim> claim = next()) {
+      try {
+        const data::SessionInfo s = centre.session(claim->id);
+        const data::Scenario scenario =
+            data::parseScenario(s.scenarioJson, "session " + std::to_string(s.id));
+        const std::vector<core::ServoSample> samples = centre.samples(s.id);
+        std::vector<data::Metric> metrics = data::computeMetrics(samples, scenario);
+        const data::Score score = data::scoreSession(metrics, scenario);
+        data::addHandScores(metrics, scenario);
+        if (!queue.finish(claim->uuid, score.total, data::scoreJson(score), metrics)) ++lost;
+      } catch (const std::exception& e) {
+        // Given back, to be tried again in a minute (by any worker), not at once by this one.
+        queue.release(claim->uuid, 60.0);
+        const std::lock_guard<std::mutex> lock(printMutex);
+        std::fprintf(stderr, "\nsession %lld: %s\n", static_cast<long long>(claim->id), e.what());
+        ++failed;
+      }
+      ++done;
+      const std::lock_guard<std::mutex> lock(printMutex);
+      progress();
+    }
+  };
+  std::vector<std::thread> threads;
+  std::vector<std::string> errors(static_cast<std::size_t>(std::max(1, o.jobs)));
+  for (int j = 0; j < std::max(1, o.jobs); ++j) {
+    threads.emplace_back([&, j] {
+      try {
+        worker(j);
+      } catch (const std::exception& e) {
+        errors[static_cast<std::size_t>(j)] = e.what();
+      }
+    });
+  }
+  for (std::thread& t : threads) t.join();
+  progress();
+  std::fprintf(stderr, "\n");
+  for (const std::string& e : errors) {
+    if (!e.empty()) throw LoadError(where, 0, "scoring worker: " + e);
+  }
+  std::printf("scored %zu session(s) on %s as worker %s", done.load() - failed.load() - lost.load(),
+              where.c_str(), me.c_str());
+  if (lost.load() > 0) std::printf(", %zu taken over by another worker", lost.load());
+  if (failed.load() > 0) std::printf(", %zu failed", failed.load());
+  std::printf("\n");
+  return failed.load() > 0 ? 1 : 0;
+}
+
 }  // namespace
 
 Action addScoreCommand(CLI::App& app) {
@@ -357,6 +448,20 @@ Action addScoreCommand(CLI::App& app) {
                   "when no --db is given)")
       ->needs(all)
       ->excludes(db);
+  CLI::Option* worker = cmd->add_flag("--worker", o->worker,
+                                      "with --all --server: claim and score the unscored sessions, "
+                                      "beside other workers on any machine");
+  worker->needs(all);
+  cmd->add_option("--lease", o->lease_s,
+                  "a worker's claim on a session lasts this long unless finished [s]; a killed "
+                  "worker's session goes to another after it")
+      ->needs(worker)
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--idle", o->idle_s,
+                  "a worker with nothing to claim waits this long for new sessions before it "
+                  "ends [s] (default 0: ends at once)")
+      ->needs(worker)
+      ->check(CLI::NonNegativeNumber);
   cmd->add_flag("--realtime", o->realtime,
                 "pace the device at wall-clock 1 kHz through the servo thread, as a live session")
       ->excludes(replay);
@@ -372,6 +477,12 @@ Action addScoreCommand(CLI::App& app) {
     if (o->all) {
       ScoreOptions resolved = *o;
       resolved.server = serverOf({o->db, o->server});
+      if (resolved.worker) {
+        if (resolved.server.empty()) {
+          throw std::invalid_argument("score --worker: give --server URL or set PALPA_SERVER");
+        }
+        return runScoreWorker(resolved);
+      }
       return runScoreAll(resolved);
     }
     if (o->trainee.empty()) {
