@@ -95,10 +95,10 @@ vtk_module_autoinit(TARGETS palpa_ui_tests MODULES ${VTK_LIBRARIES})
 set(PALPA_TEST_LIBS palpa_organs)
 palpa_test(palpa_app_tests app/simulate_command_test.cpp app/organs_command_test.cpp
   app/servo_check_command_test.cpp app/score_command_test.cpp app/sync_command_test.cpp
-  support/postgres_server.cpp)
+  app/centre_load_test.cpp support/postgres_server.cpp)
 target_compile_definitions(palpa_app_tests PRIVATE PALPA_BINARY="$<TARGET_FILE:palpa>")
 target_link_libraries(palpa_app_tests PRIVATE nlohmann_json::nlohmann_json Eigen3::Eigen
-                                              SQLite::SQLite3 palpa_data PkgConfig::PQXX)
+                                              SQLite::SQLite3 palpa_centre PkgConfig::PQXX)
 add_dependencies(palpa_app_tests palpa)
 
 # palpa bench's sections at their quick sizes.

@@ -56,7 +56,15 @@ std::string number(double v) {
 }  // namespace
 
 CentreSource::CentreSource(const std::string& url)
-    : m_connection(std::make_unique<PgConnection>(url)) {}
+    : m_connection(std::make_unique<PgConnection>(url)) {
+  const PgResult schema = m_connection->exec("reading the schema version",
+                                             "SELECT to_regclass('schema_version') IS NOT NULL");
+  if (schema.text(0, 0) != "t") {
+    throw LoadError(where(), 0,
+                    "not a palpa centre database: it has no sessions yet (a station's "
+                    "`palpa sync` gives it the schema)");
+  }
+}
 
 CentreSource::~CentreSource() = default;
 

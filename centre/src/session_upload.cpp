@@ -144,27 +144,27 @@ std::optional<std::string> orNull(const std::string& text) {
 }
 
 // Sends `text` as COPY data in pieces, keeping nothing of it.
-void putCopyData(const PgConnection& pg, const std::string& text) {
+void putCopyData(const PgConnection& pg, const std::string& what, const std::string& text) {
   if (text.empty()) return;
   if (PQputCopyData(pg.get(), text.data(), static_cast<int>(text.size())) != 1) {
-    throw LoadError(pg.url(), 0, "sending COPY data: " + oneLine(PQerrorMessage(pg.get())));
+    throw LoadError(pg.url(), 0, what + ": " + oneLine(PQerrorMessage(pg.get())));
   }
 }
 
 // COPY table (columns) FROM STDIN, with the rows `fill` appends to its buffer in pieces.
 template <class Fill>
-void copyRows(const PgConnection& pg, const std::string& table, const std::string& columns,
-              const std::string& format, Fill&& fill) {
-  const std::string what = "copying the session's " + table;
+void copyRows(const PgConnection& pg, const std::string& session, const std::string& table,
+              const std::string& columns, const std::string& format, Fill&& fill) {
+  const std::string what = session + ": copying its " + table;
   pg.exec(what, "COPY " + table + " (" + columns + ") FROM STDIN" + format, {}, PGRES_COPY_IN);
   std::string buffer;
   buffer.reserve(kCopyChunkBytes + 4096);
   fill(buffer, [&] {
     if (buffer.size() < kCopyChunkBytes) return;
-    putCopyData(pg, buffer);
+    putCopyData(pg, what, buffer);
     buffer.clear();
   });
-  putCopyData(pg, buffer);
+  putCopyData(pg, what, buffer);
   if (PQputCopyEnd(pg.get(), nullptr) != 1) {
     throw LoadError(pg.url(), 0, what + ": " + oneLine(PQerrorMessage(pg.get())));
   }
@@ -219,8 +219,8 @@ UploadStatus SessionUploader::upload(const SessionUpload& session) {
     // The samples in binary: the server takes doubles as they are, with no parsing.
     std::array<unsigned char, 16> uuid{};
     if (!parseUuid(s.uuid, uuid)) throw LoadError(pg.url(), 0, what + ": not a uuid");
-    copyRows(pg, "samples", "session_uuid, " + data::sampleColumnList(), " WITH (FORMAT binary)",
-             [&](std::string& out, auto&& flush) {
+    copyRows(pg, what, "samples", "session_uuid, " + data::sampleColumnList(),
+             " WITH (FORMAT binary)", [&](std::string& out, auto&& flush) {
                // The signature, no flags, no header extension.
                out.append("PGCOPY\n\377\r\n\0\0\0\0\0\0\0\0\0", 19);
                for (const core::ServoSample& sample : session.samples) {
@@ -229,7 +229,7 @@ UploadStatus SessionUploader::upload(const SessionUpload& session) {
                }
                out.append("\377\377", 2);  // the trailer: a field count of -1
              });
-    copyRows(pg, "events", "session_uuid, t_us, kind, detail", "",
+    copyRows(pg, what, "events", "session_uuid, t_us, kind, detail", "",
              [&](std::string& out, auto&& flush) {
                for (const data::SessionEvent& e : session.events) {
                  out += s.uuid;
@@ -243,7 +243,7 @@ UploadStatus SessionUploader::upload(const SessionUpload& session) {
                  flush();
                }
              });
-    copyRows(pg, "metrics", "session_uuid, name, value, unit", "",
+    copyRows(pg, what, "metrics", "session_uuid, name, value, unit", "",
              [&](std::string& out, auto&& flush) {
                for (const data::Metric& m : session.metrics) {
                  out += s.uuid;
