@@ -154,18 +154,7 @@ TEST(CentreLoad, AServerStoppedMidSyncIsAClearErrorAndTheRerunCompletes) {
   const std::string url = "'" + server.url() + "'";
   centre::CentreDb(server.url()).migrate();
   const pid_t sync = spawnPalpa("sync --server " + url + " --db " + db, dir.file("sync.log"));
-  bool copying = false;
-  {
-    pqxx::connection watcher(server.url());
-    for (int k = 0; k < 3000 && !copying; ++k) {
-      pqxx::nontransaction n(watcher);
-      copying = n.exec(
-                     "SELECT 1 FROM pg_stat_activity WHERE query LIKE 'COPY samples%' AND "
-                     "state = 'active'")
-                    .size() > 0;
-      if (!copying) std::this_thread::sleep_for(std::chrono::milliseconds(2));
-    }
-  }
+  const bool copying = server.waitForActiveQuery("COPY samples");
   server.stop();
   const int code = waitExit(sync);
   const std::string log = fileText(dir.file("sync.log"));

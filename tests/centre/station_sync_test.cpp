@@ -262,16 +262,7 @@ TEST_F(StationSyncTest, ASyncKilledMidCopyLeavesNothingAndTheRerunCompletesIt) {
     _exit(0);
   }
   // Wait until the child's COPY is under way, then kill it without warning.
-  bool copying = false;
-  pqxx::connection watcher(s_server->url());
-  for (int k = 0; k < 3000 && !copying; ++k) {
-    pqxx::nontransaction n(watcher);
-    copying = n.exec(
-                   "SELECT 1 FROM pg_stat_activity WHERE query LIKE 'COPY samples%' AND "
-                   "state = 'active'")
-                  .size() > 0;
-    if (!copying) std::this_thread::sleep_for(std::chrono::milliseconds(2));
-  }
+  const bool copying = s_server->waitForActiveQuery("COPY samples");
   kill(child, SIGKILL);
   int status = 0;
   waitpid(child, &status, 0);

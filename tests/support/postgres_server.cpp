@@ -6,11 +6,14 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cstdlib>
 #include <fstream>
+#include <pqxx/pqxx>
 #include <sstream>
 #include <stdexcept>
 #include <system_error>
+#include <thread>
 
 namespace palpa::test {
 
@@ -172,6 +175,21 @@ void PostgresServer::run(const std::string& program, const std::vector<std::stri
     if (!log.empty()) message += "\nserver log:\n" + log;
     throw std::runtime_error(message);
   }
+}
+
+bool PostgresServer::waitForActiveQuery(const std::string& prefix) const {
+  pqxx::connection watcher(url());
+  for (int k = 0; k < 3000; ++k) {
+    pqxx::nontransaction n(watcher);
+    if (!n.exec_params("SELECT 1 FROM pg_stat_activity WHERE state = 'active' AND "
+                       "starts_with(query, $1)",
+                       prefix)
+             .empty()) {
+      return true;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  }
+  return false;
 }
 
 }  // namespace palpa::test

@@ -35,6 +35,10 @@ class PostgresServer {
 
   const std::filesystem::path& folder() const { return m_folder; }
 
+  // Waits (up to ~6 s, polling pg_stat_activity) until a query starting with `prefix` runs on
+  // the server: to strike in the middle of a sync's COPY. False if none did.
+  bool waitForActiveQuery(const std::string& prefix) const;
+
  private:
   // Runs a server program (as `postgres` when root) and throws with its output on failure.
   void run(const std::string& program, const std::vector<std::string>& arguments,
