@@ -108,9 +108,10 @@ palpa_test(palpa_bench_tests app/bench_paper_tables_test.cpp app/bench_accuracy_
 
 # train, review and score --images through the binary, on the tests' own X display.
 set(PALPA_TEST_LIBS palpa_xvfb)
-palpa_test(palpa_app_view_tests app/view_commands_test.cpp)
+palpa_test(palpa_app_view_tests app/view_commands_test.cpp support/postgres_server.cpp)
 target_compile_definitions(palpa_app_view_tests PRIVATE PALPA_BINARY="$<TARGET_FILE:palpa>")
-target_link_libraries(palpa_app_view_tests PRIVATE nlohmann_json::nlohmann_json ${VTK_LIBRARIES})
+target_link_libraries(palpa_app_view_tests PRIVATE nlohmann_json::nlohmann_json ${VTK_LIBRARIES}
+                                                   PkgConfig::PQXX)
 vtk_module_autoinit(TARGETS palpa_app_view_tests MODULES ${VTK_LIBRARIES})
 add_dependencies(palpa_app_view_tests palpa)
 

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "palpa_process.h"
+#include "postgres_server.h"
 
 namespace palpa::test {
 namespace {
@@ -274,6 +275,32 @@ TEST_F(ViewCommands, AReviewShowsARecordedCrushAsABruiseFromItsTimeOn) {
     EXPECT_LT(p.x1, 2 * 400 / 3);
     EXPECT_GT(p.y0, 320 / 4);
     EXPECT_LT(p.y1, 3 * 320 / 4);
+  }
+}
+
+// A session synced to the centre reviews from there as from its station: the same pixels.
+TEST_F(ViewCommands, ASessionReviewedFromTheCentreLooksAsOnItsStation) {
+  const PostgresServer server;
+  const std::string db = recordSphere();
+  const std::string url = "'" + server.url() + "'";
+  Result r = run("sync --quiet --server " + url + " --db " + db);
+  ASSERT_EQ(r.exitCode, 0) << r.output;
+  r = run("sessions --db " + db + " --json " + path("sessions.json"));
+  ASSERT_EQ(r.exitCode, 0) << r.output;
+  const std::string uuid = readJson(path("sessions.json"))[0]["uuid"].get<std::string>();
+  for (const char* at : {"0.5", "1.2"}) {
+    const std::string local = path(std::string("local_") + at + ".png");
+    const std::string remote = path(std::string("centre_") + at + ".png");
+    r = run("review --session 1 --size 320x256 --db " + db + " --snapshot " + local + " --at " +
+            at);
+    ASSERT_EQ(r.exitCode, 0) << r.output;
+    r = run("review --session " + uuid + " --size 320x256 --server " + url + " --snapshot " +
+            remote + " --at " + at);
+    ASSERT_EQ(r.exitCode, 0) << r.output;
+    const Png a = readPng(local), b = readPng(remote);
+    ASSERT_EQ(a.rgb.size(), b.rgb.size());
+    EXPECT_GT(fleshPixels(a), 1000);
+    EXPECT_TRUE(a.rgb == b.rgb) << "the centre's review differs at " << at << " s";
   }
 }
 
