@@ -19,6 +19,7 @@ struct SyncOptions {
   std::string server;
   std::string db;
   int retries = 0;
+  int jobs = 2;
   bool quiet = false;
 };
 
@@ -28,9 +29,7 @@ centre::SyncReport syncOnce(const SyncOptions& o, const std::string& db) {
     centre::CentreDb centre(o.server);
     if (centre.schemaVersion() < centre::kCentreSchemaVersion) centre.migrate();
   }
-  const data::SessionStore store(db);
-  centre::SessionUploader server(o.server);
-  return centre::syncStation(store, server, [&](const data::SessionInfo& s, bool sent) {
+  return centre::syncStation(db, o.server, o.jobs, [&](const data::SessionInfo& s, bool sent) {
     if (sent && !o.quiet) {
       std::printf("sent session %lld (%s) of %s: %lld samples\n", static_cast<long long>(s.id),
                   s.uuid.c_str(), s.trainee.c_str(), static_cast<long long>(s.samples));
@@ -81,6 +80,8 @@ Action addSyncCommand(CLI::App& app) {
                    "if the server cannot be reached or fails, try again this many times, waiting "
                    "1, 2, 4, ... s (at most 60 s) between")
       ->check(CLI::NonNegativeNumber);
+  sync->add_option("--jobs", options->jobs, "sessions sent side by side, each on its connection")
+      ->check(CLI::Range(1, 16));
   sync->add_flag("--quiet", options->quiet, "print only the summary");
   return [options] { return runSync(*options); };
 }

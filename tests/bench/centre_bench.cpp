@@ -19,6 +19,7 @@
 
 #include "palpa/centre/centre_schema.h"
 #include "palpa/centre/session_upload.h"
+#include "palpa/centre/station_sync.h"
 #include "palpa/data/session_store.h"
 #include "postgres_server.h"
 
@@ -26,6 +27,7 @@ namespace palpa::centre {
 namespace {
 
 constexpr std::uint64_t kSamples = 30000;  // 30 s at the servo's 1 kHz
+constexpr int kStationSessions = 8;        // BM_SyncStation's station
 constexpr const char* kDatabase = "bench";
 constexpr const char* kStationLogin = "bench_station";
 
@@ -73,39 +75,38 @@ void exec(PGconn* conn, const std::string& sql) {
 // The server, its database and the session, made once for every benchmark of the run.
 struct Fixture {
   Fixture() {
-    const std::filesystem::path dir =
-        std::filesystem::temp_directory_path() / ("palpa_centre_bench_" + std::to_string(getpid()));
     std::filesystem::remove_all(dir);
     std::filesystem::create_directories(dir);
     {
-      data::SessionStore store((dir / "station.db").string());
+      data::SessionStore store(stationPath());
       data::SessionStart start;
       start.trainee = "bench";
       start.organ = "liver";
       start.organJson = R"({"young_modulus_kPa":5.2})";
       start.device = "scripted";
       start.appVersion = "bench";
-      const std::int64_t id = store.beginSession(start);
-      std::vector<core::ServoSample> batch;
-      for (std::uint64_t k = 0; k < kSamples; ++k) {
-        batch.push_back(sampleAt(k));
-        if (batch.size() == 1000 || k + 1 == kSamples) {
-          store.appendSamples(id, batch);
-          batch.clear();
+      std::int64_t id = 0;
+      for (int n = 0; n < kStationSessions; ++n) {
+        id = store.beginSession(start);
+        std::vector<core::ServoSample> batch;
+        for (std::uint64_t k = 0; k < kSamples; ++k) {
+          batch.push_back(sampleAt(k));
+          if (batch.size() == 1000 || k + 1 == kSamples) {
+            store.appendSamples(id, batch);
+            batch.clear();
+          }
         }
+        const data::SessionEvent events[] = {{1000, "grasp_start", "grasp 1"},
+                                             {29000000, "grasp_end", "grasp 1"}};
+        store.addEvents(id, events);
+        store.endSession(id, "completed");
       }
-      const data::SessionEvent events[] = {{1000, "grasp_start", "grasp 1"},
-                                           {29000000, "grasp_end", "grasp 1"}};
-      store.addEvents(id, events);
-      store.endSession(id, "completed");
       session.info = store.session(id);
       session.samples = store.samples(id);
       session.events = store.events(id);
       session.metrics = store.metrics(id);
       session.breakdownJson = store.breakdown(id);
     }
-    std::filesystem::remove_all(dir);
-
     PGconn* admin = PQconnectdb(server.url().c_str());
     exec(admin, std::string("CREATE DATABASE ") + kDatabase);
     PQfinish(admin);
@@ -116,11 +117,19 @@ struct Fixture {
     exec(owner, std::string("INSERT INTO station_logins (login, station_id) VALUES ('") +
                     kStationLogin + "', '" + session.info.station + "')");
   }
-  ~Fixture() { PQfinish(owner); }
+  ~Fixture() {
+    PQfinish(owner);
+    std::filesystem::remove_all(dir);
+  }
+
+  // A station's database of kStationSessions such sessions, kept for the run.
+  std::string stationPath() const { return (dir / "station.db").string(); }
 
   // Empties the session tables (the stations and logins stay): the next upload is a first one.
   void clear() { exec(owner, "TRUNCATE sessions, samples, events, metrics, trainees"); }
 
+  const std::filesystem::path dir =
+      std::filesystem::temp_directory_path() / ("palpa_centre_bench_" + std::to_string(getpid()));
   test::PostgresServer server;
   SessionUpload session;
   PGconn* owner = nullptr;
@@ -176,6 +185,42 @@ BENCHMARK(BM_UploadSession)
     ->ArgName("station")
     ->Arg(0)
     ->Arg(1)
+    ->UseRealTime()
+    ->Unit(benchmark::kMillisecond);
+
+// palpa sync of a whole station (kStationSessions sessions of 30 s) as the owner, over 1 or 2
+// connections at once: each session one transaction, the sessions side by side; everything
+// counted, the station's SQLite reads included.
+void BM_SyncStation(benchmark::State& state) {
+  Fixture* fixturePtr = fixture(state);
+  if (fixturePtr == nullptr) return;
+  Fixture& f = *fixturePtr;
+  const int connections = static_cast<int>(state.range(0));
+  std::uint64_t sent = 0;
+  try {
+    f.clear();
+    for (auto _ : state) {
+      const SyncReport r = syncStation(f.stationPath(), f.server.url(kDatabase), connections);
+      if (r.sent != kStationSessions) {
+        state.SkipWithError("not every session was sent");
+        break;
+      }
+      sent += r.samples;
+      state.PauseTiming();
+      f.clear();
+      state.ResumeTiming();
+    }
+  } catch (const std::exception& e) {
+    state.SkipWithError(e.what());
+    return;
+  }
+  state.counters["samples_per_s"] =
+      benchmark::Counter(static_cast<double>(sent), benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_SyncStation)
+    ->ArgName("connections")
+    ->Arg(1)
+    ->Arg(2)
     ->UseRealTime()
     ->Unit(benchmark::kMillisecond);
 

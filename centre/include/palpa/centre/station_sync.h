@@ -27,5 +27,13 @@ struct SyncReport {
 SyncReport syncStation(
     const data::SessionStore& store, SessionUploader& server,
     const std::function<void(const data::SessionInfo&, bool sent)>& progress = {});
+// The same over `connections` connections at once (each session still one transaction on one
+// of them), each thread with its own connection to the database at `dbPath`: the server
+// takes a connection's COPY on one core, so several take it on several. `progress` is called
+// from those threads, one at a time. On the first failure the others finish the session they
+// are sending, and it is thrown.
+SyncReport syncStation(
+    const std::string& dbPath, const std::string& url, int connections,
+    const std::function<void(const data::SessionInfo&, bool sent)>& progress = {});
 
 }  // namespace palpa::centre
