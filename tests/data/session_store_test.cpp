@@ -13,7 +13,6 @@
 #include <cmath>
 #include <cstdlib>
 #include <limits>
-#include <regex>
 #include <set>
 #include <vector>
 
@@ -232,10 +231,19 @@ TEST(SessionStore, MigratesAVersion4DatabaseToSamplesKeyedByTool) {
   EXPECT_EQ(after[2].force_mN[0], 9.0);
 }
 
+// xxxxxxxx-xxxx-4xxx-Nxxx-xxxxxxxxxxxx in lower-case hex, N one of 8, 9, a, b. (No
+// std::regex: GCC 12's libstdc++ regex trips -Wmaybe-uninitialized under ASan.)
 bool isUuidV4(const std::string& s) {
-  static const std::regex uuid(
-      "^[0-9a-f]{8}-[0-9a-f]{4}-4[0-9a-f]{3}-[89ab][0-9a-f]{3}-[0-9a-f]{12}$");
-  return std::regex_match(s, uuid);
+  if (s.size() != 36) return false;
+  for (std::size_t k = 0; k < s.size(); ++k) {
+    const char c = s[k];
+    if (k == 8 || k == 13 || k == 18 || k == 23) {
+      if (c != '-') return false;
+    } else if (!((c >= '0' && c <= '9') || (c >= 'a' && c <= 'f'))) {
+      return false;
+    }
+  }
+  return s[14] == '4' && (s[19] == '8' || s[19] == '9' || s[19] == 'a' || s[19] == 'b');
 }
 
 // Every session gets a global identity: a random UUID and the id of the station (the database)
