@@ -47,12 +47,6 @@ data::SessionInfo readSession(const PgResult& r, int row) {
   return s;
 }
 
-std::string number(double v) {
-  char text[32];
-  const std::to_chars_result r = std::to_chars(text, text + sizeof text, v);
-  return std::string(text, r.ptr);
-}
-
 }  // namespace
 
 CentreSource::CentreSource(const std::string& url)
@@ -175,7 +169,7 @@ void CentreSource::writeScore(std::int64_t session, std::span<const data::Metric
         pg.exec(what,
                 "UPDATE sessions SET score = $2::double precision, breakdown = $3::jsonb, "
                 "scored_at = now() WHERE id = $1::bigint RETURNING uuid::text",
-                {id, number(score), breakdownJson.empty() ? std::string("null") : breakdownJson});
+                {id, pgNumber(score), breakdownJson.empty() ? std::string("null") : breakdownJson});
     if (updated.rows() == 0) {
       throw LoadError(where(), 0, "there is no session " + id + " on the server");
     }
@@ -186,7 +180,7 @@ void CentreSource::writeScore(std::int64_t session, std::span<const data::Metric
               "INSERT INTO metrics (session_uuid, name, value, unit) VALUES ($1::uuid, $2, "
               "$3::double precision, $4)",
               {uuid, m.name,
-               std::isnan(m.value) ? std::nullopt : std::optional<std::string>(number(m.value)),
+               std::isnan(m.value) ? std::nullopt : std::optional<std::string>(pgNumber(m.value)),
                m.unit});
     }
     pg.exec(what, "COMMIT");

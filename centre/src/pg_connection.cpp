@@ -10,6 +10,13 @@
 
 namespace palpa::centre {
 
+std::string pgNumber(double v) {
+  if (std::isinf(v)) return v > 0 ? "Infinity" : "-Infinity";
+  char text[32];
+  const std::to_chars_result r = std::to_chars(text, text + sizeof text, v);
+  return std::string(text, r.ptr);
+}
+
 std::int64_t PgResult::integer(int row, int column) const {
   const char* text = raw(row, column);
   std::int64_t value = 0;

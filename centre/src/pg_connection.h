@@ -35,6 +35,10 @@ class PgResult {
   PGresult* m_result;
 };
 
+// A finite or infinite double as PostgreSQL reads it back exactly: its shortest exact form,
+// or "Infinity" / "-Infinity" (to_chars' "inf" is not PostgreSQL's). Not for NaN.
+std::string pgNumber(double v);
+
 // Parameters as text, nullopt for NULL.
 using PgParameters = std::vector<std::optional<std::string>>;
 

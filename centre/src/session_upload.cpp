@@ -27,21 +27,7 @@ void appendNumber(std::string& out, std::int64_t v) {
 }
 
 void appendNumber(std::string& out, double v) {
-  if (std::isnan(v)) {
-    out += "\\N";
-  } else if (std::isinf(v)) {
-    out += v > 0 ? "Infinity" : "-Infinity";
-  } else {
-    char text[32];
-    const std::to_chars_result r = std::to_chars(text, text + sizeof text, v);
-    out.append(text, r.ptr);
-  }
-}
-
-std::string numberText(double v) {
-  std::string text;
-  appendNumber(text, v);
-  return text;
+  out += std::isnan(v) ? std::string("\\N") : pgNumber(v);
 }
 
 }  // namespace
@@ -209,7 +195,7 @@ UploadStatus SessionUploader::upload(const SessionUpload& session) {
          orNull(s.scenarioJson), s.device, s.appVersion,
          s.parametersJson.empty() ? std::string("{}") : s.parametersJson, s.started,
          orNull(s.ended), s.status, std::to_string(session.samples.size()),
-         s.score ? std::optional<std::string>(numberText(*s.score)) : std::nullopt,
+         s.score ? std::optional<std::string>(pgNumber(*s.score)) : std::nullopt,
          orNull(session.breakdownJson)},
         PGRES_TUPLES_OK);
     if (inserted.rows() == 0) {
