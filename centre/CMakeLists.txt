@@ -8,6 +8,8 @@ add_library(palpa_centre
   src/centre_schema.cpp
   src/pg_connection.cpp
   src/centre_source.cpp
+  src/read_ahead.cpp
+  src/sample_block.cpp
   src/session_upload.cpp
   src/scoring_queue.cpp
   src/station_sync.cpp

@@ -58,6 +58,7 @@ target_sources(palpa_data_tests PRIVATE data/sample_spill_test.cpp)
 # folder (tests/support/postgres_server.h). The samples test reads data's kSampleFields.
 set(PALPA_TEST_LIBS palpa_centre)
 palpa_test(palpa_centre_tests centre/centre_schema_test.cpp centre/station_sync_test.cpp
+  centre/sample_block_test.cpp centre/read_ahead_test.cpp
   centre/scoring_queue_test.cpp
   support/postgres_server.cpp)
 target_include_directories(palpa_centre_tests PRIVATE ${PROJECT_SOURCE_DIR}/data/include)

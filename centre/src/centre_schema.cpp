@@ -184,6 +184,68 @@ $$;
   return sql;
 }
 
+// Version 2: the samples in blocks of up to kSamplesPerBlock, one row a block and one array
+// a column, in (tick, tool) order. A row a sample cost the server a tuple, a key entry and
+// the parsing of 37 fields for each (2.6 us a sample, most of a COPY's time); a block of a
+// thousand costs one tuple and one key. Its arrays go out of line compressed by lz4, not
+// the default pglz: a tenth faster to store than uncompressed and smaller on disk (ids,
+// counts and flags shrink to little, doubles with full mantissas barely, and lz4 gives up on
+// those quickly where pglz would grind). The arrays' lengths are checked equal to the
+// block's count, so the view never pads one, and the integer ones to hold no NULL. A block is
+// checked against the sessions as a row (30 for a 30 s session), not through a statement's
+// transition table, which would copy every array once more. `samples` stays what it was to a
+// reader, a row a sample, as a view over the blocks (security_invoker: the reader's own rights on
+// sample_blocks apply, so a station still reads none). The migration moves a version 1 database's
+// samples into blocks. Like samplesSql, the columns are generated from kSampleFields.
+std::string sampleBlocksSql() {
+  std::string arrays, checks, storage, unnested, aggregates, columns;
+  for (const data::SampleField& field : data::kSampleFields) {
+    const std::string c = field.column;
+    arrays += "  " + c +
+              (field.kind == data::SampleKind::Real ? " DOUBLE PRECISION[]" : " BIGINT[]") +
+              " NOT NULL,\n";
+    checks +=
+        std::string(checks.empty() ? "" : "\n    AND ") + "cardinality(" + c + ") = sample_count";
+    if (field.kind == data::SampleKind::Integer) {
+      checks += " AND array_position(" + c + ", NULL) IS NULL";
+    }
+    storage += "ALTER TABLE sample_blocks ALTER COLUMN " + c + " SET COMPRESSION lz4;\n";
+    unnested += std::string(unnested.empty() ? "" : ", ") + "b." + c;
+    aggregates += ",\n  array_agg(" + c + " ORDER BY tick, tool)";
+    columns += std::string(columns.empty() ? "" : ", ") + c;
+  }
+  const std::string perBlock = std::to_string(kSamplesPerBlock);
+  return "CREATE TABLE sample_blocks (\n"
+         "  session_uuid UUID NOT NULL,\n"
+         "  block INTEGER NOT NULL CHECK (block >= 0),\n"
+         "  sample_count INTEGER NOT NULL CHECK (sample_count BETWEEN 1 AND " +
+         perBlock + "),\n" + arrays + "  PRIMARY KEY (session_uuid, block),\n  CHECK (" + checks +
+         ")\n);\n" + storage + "INSERT INTO sample_blocks SELECT session_uuid, (n - 1) / " +
+         perBlock + ", count(*)" + aggregates +
+         "\nFROM (SELECT *, row_number() OVER (PARTITION BY session_uuid ORDER BY tick, tool) "
+         "AS n FROM samples) numbered GROUP BY session_uuid, (n - 1) / " +
+         perBlock + ";\n" +
+         "DROP TABLE samples;\n"
+         "CREATE VIEW samples WITH (security_invoker = true) AS\n"
+         "  SELECT b.session_uuid, u.* FROM sample_blocks b,\n"
+         "    unnest(" +
+         unnested + ") AS u(" + columns + ");\n" +
+         "CREATE FUNCTION palpa_block_of_visible_session() RETURNS trigger LANGUAGE plpgsql "
+         "AS $$\n"
+         "BEGIN\n"
+         "  IF NOT EXISTS (SELECT 1 FROM sessions s WHERE s.uuid = NEW.session_uuid) THEN\n"
+         "    RAISE EXCEPTION 'rows of % for a session that is not there or not this role''s',\n"
+         "      TG_TABLE_NAME USING ERRCODE = 'insufficient_privilege';\n"
+         "  END IF;\n"
+         "  RETURN NULL;\n"
+         "END\n"
+         "$$;\n"
+         "CREATE TRIGGER sample_blocks_of_visible_sessions AFTER INSERT ON sample_blocks "
+         "FOR EACH ROW EXECUTE FUNCTION palpa_block_of_visible_session();\n"
+         "GRANT INSERT ON sample_blocks TO palpa_station;\n"
+         "GRANT SELECT ON sample_blocks, samples TO palpa_instructor, palpa_worker;\n";
+}
+
 }  // namespace
 
 std::string centreMigrationSql(int version) {
@@ -191,6 +253,7 @@ std::string centreMigrationSql(int version) {
     return std::string(tablesV1Sql()) + samplesSql() + eventsMetricsV1Sql() + rolesV1Sql() +
            childChecksSql();
   }
+  if (version == 2) return sampleBlocksSql();
   return {};
 }
 

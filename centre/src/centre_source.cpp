@@ -1,8 +1,10 @@
 #include "palpa/centre/centre_source.h"
 
+#include <array>
 #include <charconv>
 #include <cmath>
 
+#include "palpa/centre/sample_block.h"
 #include "palpa/core/load_error.h"
 #include "palpa/data/sample_fields.h"
 #include "pg_connection.h"
@@ -24,6 +26,14 @@ const std::string& sessionSelect() {
       "s.organ_parameters::text, s.parameters::text, s.uuid::text, s.station_id "
       "FROM sessions s JOIN trainees t ON t.id = s.trainee_id ";
   return sql;
+}
+
+// A binary result's INTEGER sample_count in column 0.
+std::size_t blockCount(const PgResult& r, int row) {
+  const char* v = r.raw(row, 0);
+  std::uint32_t n = 0;
+  for (int k = 0; k < 4 && k < r.length(row, 0); ++k) n = n << 8 | static_cast<unsigned char>(v[k]);
+  return n;
 }
 
 data::SessionInfo readSession(const PgResult& r, int row) {
@@ -109,17 +119,31 @@ std::int64_t CentreSource::findSession(const std::string& text) const {
 }
 
 std::vector<core::ServoSample> CentreSource::samples(std::int64_t session) const {
-  const PgResult r = m_connection->exec(
-      "reading session " + std::to_string(session) + "'s samples",
-      "SELECT " + data::sampleColumnList() +
-          " FROM samples WHERE session_uuid = (SELECT uuid FROM sessions WHERE id = $1::bigint) "
-          "ORDER BY tick, tool",
+  // The blocks in binary, unpacked here: the server sends each array as stored (no text to
+  // print and parse), in the (tick, tool) order the station uploaded.
+  const std::string what = "reading session " + std::to_string(session) + "'s samples";
+  const PgResult r = m_connection->execBinary(
+      what,
+      "SELECT sample_count, " + data::sampleColumnList() +
+          " FROM sample_blocks WHERE session_uuid = (SELECT uuid FROM sessions WHERE id = "
+          "$1::bigint) ORDER BY block",
       {std::to_string(session)});
-  std::vector<core::ServoSample> out(static_cast<std::size_t>(r.rows()));
+  std::size_t total = 0;
+  for (int row = 0; row < r.rows(); ++row) total += blockCount(r, row);
+  std::vector<core::ServoSample> out(total);
+  std::array<const char*, data::kSampleFieldCount> arrays{};
+  std::array<int, data::kSampleFieldCount> lengths{};
+  std::size_t first = 0;
   for (int row = 0; row < r.rows(); ++row) {
-    data::assignSample(
-        out[static_cast<std::size_t>(row)], [&](int column) { return r.integer(row, column); },
-        [&](int column) { return r.real(row, column); });
+    for (int k = 0; k < data::kSampleFieldCount; ++k) {
+      arrays[k] = r.raw(row, k + 1);
+      lengths[k] = r.length(row, k + 1);
+    }
+    const std::size_t n = blockCount(r, row);
+    if (!readSampleBlock(arrays, lengths, std::span(out).subspan(first, n))) {
+      throw LoadError(where(), 0, what + ": block " + std::to_string(row) + " is malformed");
+    }
+    first += n;
   }
   return out;
 }

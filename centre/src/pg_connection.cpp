@@ -53,11 +53,22 @@ PgConnection::~PgConnection() {
 
 PgResult PgConnection::exec(const std::string& what, const std::string& sql,
                             const PgParameters& parameters, ExecStatusType expected) const {
+  return run(what, sql, parameters, expected, 0);
+}
+
+PgResult PgConnection::execBinary(const std::string& what, const std::string& sql,
+                                  const PgParameters& parameters) const {
+  return run(what, sql, parameters, PGRES_TUPLES_OK, 1);
+}
+
+PgResult PgConnection::run(const std::string& what, const std::string& sql,
+                           const PgParameters& parameters, ExecStatusType expected,
+                           int resultFormat) const {
   std::vector<const char*> values;
   values.reserve(parameters.size());
   for (const std::optional<std::string>& p : parameters) values.push_back(p ? p->c_str() : nullptr);
   PgResult result(PQexecParams(m_conn, sql.c_str(), static_cast<int>(values.size()), nullptr,
-                               values.data(), nullptr, nullptr, 0));
+                               values.data(), nullptr, nullptr, resultFormat));
   const ExecStatusType status = PQresultStatus(result.get());
   if (status != expected && !(expected == PGRES_COMMAND_OK && status == PGRES_TUPLES_OK)) {
     const char* message = PQresultErrorMessage(result.get());

@@ -57,9 +57,15 @@ class PgConnection {
   PgResult exec(const std::string& what, const std::string& sql,
                 const PgParameters& parameters = {},
                 ExecStatusType expected = PGRES_COMMAND_OK) const;
+  // As exec, for rows, with their values in PostgreSQL's binary format (big-endian).
+  PgResult execBinary(const std::string& what, const std::string& sql,
+                      const PgParameters& parameters = {}) const;
 
  private:
   PGconn* m_conn = nullptr;
+  PgResult run(const std::string& what, const std::string& sql, const PgParameters& parameters,
+             ExecStatusType expected, int resultFormat) const;
+
   std::string m_url;
 };
 

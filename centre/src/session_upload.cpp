@@ -1,5 +1,6 @@
 #include "palpa/centre/session_upload.h"
 
+#include <algorithm>
 #include <array>
 #include <bit>
 #include <charconv>
@@ -53,27 +54,6 @@ void appendCopyText(std::string& out, const std::string& text) {
   }
 }
 
-namespace {
-
-// PostgreSQL's binary COPY is big-endian.
-char* put16(char* at, std::uint16_t v) {
-  at[0] = static_cast<char>(v >> 8);
-  at[1] = static_cast<char>(v);
-  return at + 2;
-}
-
-char* put32(char* at, std::uint32_t v) {
-  for (int k = 3; k >= 0; --k) *at++ = static_cast<char>(v >> (8 * k));
-  return at;
-}
-
-char* put64(char* at, std::uint64_t v) {
-  for (int k = 7; k >= 0; --k) *at++ = static_cast<char>(v >> (8 * k));
-  return at;
-}
-
-}  // namespace
-
 bool parseUuid(const std::string& text, std::array<unsigned char, 16>& out) {
   if (text.size() != 36) return false;
   int n = 0;
@@ -98,28 +78,12 @@ bool parseUuid(const std::string& text, std::array<unsigned char, 16>& out) {
   return n == 32;
 }
 
-void appendSampleRow(std::string& out, const std::array<unsigned char, 16>& uuid,
-                     const core::ServoSample& s) {
-  // 2 + (4 + 16) + 36 x (4 + 8) bytes: the field count, the uuid, every column.
-  char row[2 + 20 + 12 * data::kSampleFieldCount];
-  char* at = put16(row, static_cast<std::uint16_t>(1 + data::kSampleFieldCount));
-  at = put32(at, 16);
-  std::memcpy(at, uuid.data(), 16);
-  at += 16;
-  data::visitSample(s, [&](int, auto value) {
-    if constexpr (std::is_same_v<decltype(value), double>) {
-      if (std::isnan(value)) {
-        at = put32(at, 0xffffffffu);  // -1: NULL, as the station stores NaN
-        return;
-      }
-      at = put32(at, 8);
-      at = put64(at, std::bit_cast<std::uint64_t>(value));
-    } else {
-      at = put32(at, 8);
-      at = put64(at, static_cast<std::uint64_t>(value));
+SampleFeed feedOf(std::span<const core::ServoSample> samples) {
+  return [samples](const std::function<void(std::span<const core::ServoSample>)>& take) {
+    for (std::size_t first = 0; first < samples.size(); first += kSamplesPerBlock) {
+      take(samples.subspan(first, std::min<std::size_t>(kSamplesPerBlock, samples.size() - first)));
     }
-  });
-  out.append(row, static_cast<std::size_t>(at - row));
+  };
 }
 
 namespace {
@@ -194,7 +158,7 @@ UploadStatus SessionUploader::upload(const SessionUpload& session) {
         {s.uuid, s.station, s.trainee, s.organ, orNull(s.organJson), orNull(s.scenario),
          orNull(s.scenarioJson), s.device, s.appVersion,
          s.parametersJson.empty() ? std::string("{}") : s.parametersJson, s.started,
-         orNull(s.ended), s.status, std::to_string(session.samples.size()),
+         orNull(s.ended), s.status, std::to_string(session.sampleCount),
          s.score ? std::optional<std::string>(pgNumber(*s.score)) : std::nullopt,
          orNull(session.breakdownJson)},
         PGRES_TUPLES_OK);
@@ -205,13 +169,42 @@ UploadStatus SessionUploader::upload(const SessionUpload& session) {
     // The samples in binary: the server takes doubles as they are, with no parsing.
     std::array<unsigned char, 16> uuid{};
     if (!parseUuid(s.uuid, uuid)) throw LoadError(pg.url(), 0, what + ": not a uuid");
-    copyRows(pg, what, "samples", "session_uuid, " + data::sampleColumnList(),
+    copyRows(pg, what, "sample_blocks",
+             "session_uuid, block, sample_count, " + data::sampleColumnList(),
              " WITH (FORMAT binary)", [&](std::string& out, auto&& flush) {
                // The signature, no flags, no header extension.
                out.append("PGCOPY\n\377\r\n\0\0\0\0\0\0\0\0\0", 19);
-               for (const core::ServoSample& sample : session.samples) {
-                 appendSampleRow(out, uuid, sample);
+               // Blocks of kSamplesPerBlock as the feed gives them; pieces of other sizes
+               // gathered into `pending` first.
+               SampleBlockScratch scratch;
+               std::vector<core::ServoSample> pending;
+               int block = 0;
+               std::uint64_t sent = 0;
+               const auto send = [&](std::span<const core::ServoSample> samples) {
+                 appendSampleBlock(out, uuid, block++, samples, scratch);
+                 sent += samples.size();
                  flush();
+               };
+               session.samples([&](std::span<const core::ServoSample> piece) {
+                 if (pending.empty() && piece.size() == kSamplesPerBlock) {
+                   send(piece);
+                   return;
+                 }
+                 while (!piece.empty()) {
+                   const std::size_t n = std::min(piece.size(), kSamplesPerBlock - pending.size());
+                   pending.insert(pending.end(), piece.begin(), piece.begin() + n);
+                   piece = piece.subspan(n);
+                   if (pending.size() == kSamplesPerBlock) {
+                     send(pending);
+                     pending.clear();
+                   }
+                 }
+               });
+               if (!pending.empty()) send(pending);
+               if (sent != session.sampleCount) {
+                 throw LoadError(pg.url(), 0,
+                                 what + ": " + std::to_string(sent) + " samples read, not the " +
+                                     std::to_string(session.sampleCount) + " the session counts");
                }
                out.append("\377\377", 2);  // the trailer: a field count of -1
              });

@@ -7,10 +7,16 @@
 #include <thread>
 #include <vector>
 
+#include "palpa/centre/centre_schema.h"
+#include "palpa/centre/read_ahead.h"
 #include "palpa/centre/session_upload.h"
 
 namespace palpa::centre {
 namespace {
+
+// Blocks read ahead of the one being sent: a few, so that neither side waits on the other's
+// unevenness (about 300 KB each).
+constexpr std::size_t kReadAheadBlocks = 4;
 
 bool finished(const data::SessionInfo& info) {
   return info.status == "completed" || info.status == "interrupted";
@@ -23,12 +29,19 @@ bool sendOne(const data::SessionStore& store, SessionUploader& server,
   if (server.has(info.uuid)) return false;
   SessionUpload upload;
   upload.info = info;
-  upload.samples = store.samples(info.id);
+  upload.sampleCount = static_cast<std::uint64_t>(info.samples);
+  // Read from SQLite a block at a time while the server stores the blocks before.
+  const SampleFeed read = [&](const std::function<void(std::span<const core::ServoSample>)>& take) {
+    store.forEachSamplePiece(info.id, kSamplesPerBlock, take);
+  };
+  upload.samples = [&](const std::function<void(std::span<const core::ServoSample>)>& take) {
+    readAhead(read, kReadAheadBlocks, take);
+  };
   upload.events = store.events(info.id);
   upload.metrics = store.metrics(info.id);
   upload.breakdownJson = store.breakdown(info.id);
   if (server.upload(upload) != UploadStatus::Sent) return false;
-  samples += upload.samples.size();
+  samples += upload.sampleCount;
   return true;
 }
 

@@ -407,12 +407,32 @@ SessionInfo SessionStore::session(std::int64_t id) const {
 }
 
 std::vector<core::ServoSample> SessionStore::samples(std::int64_t session) const {
+  std::vector<core::ServoSample> out;
+  forEachSamplePiece(session, 4096, [&](std::span<const core::ServoSample> piece) {
+    out.insert(out.end(), piece.begin(), piece.end());
+  });
+  return out;
+}
+
+std::uint64_t SessionStore::forEachSamplePiece(
+    std::int64_t session, std::size_t pieceSize,
+    const std::function<void(std::span<const core::ServoSample>)>& take) const {
   SqliteStatement query(m_impl->db, "SELECT " + sampleColumnList() +
                                         " FROM samples WHERE session_id = ?1 ORDER BY tick, tool");
   query.bind(1, session);
-  std::vector<core::ServoSample> out;
-  while (query.step()) out.push_back(readSample(query));
-  return out;
+  std::vector<core::ServoSample> piece;
+  piece.reserve(pieceSize);
+  std::uint64_t given = 0;
+  while (query.step()) {
+    piece.push_back(readSample(query));
+    if (piece.size() == pieceSize) {
+      take(piece);
+      given += piece.size();
+      piece.clear();
+    }
+  }
+  if (!piece.empty()) take(piece);
+  return given + piece.size();
 }
 
 std::optional<std::uint64_t> SessionStore::lastTick(std::int64_t session) const {

@@ -154,7 +154,7 @@ TEST(CentreLoad, AServerStoppedMidSyncIsAClearErrorAndTheRerunCompletes) {
   const std::string url = "'" + server.url() + "'";
   centre::CentreDb(server.url()).migrate();
   const pid_t sync = spawnPalpa("sync --server " + url + " --db " + db, dir.file("sync.log"));
-  const bool copying = server.waitForActiveQuery("COPY samples");
+  const bool copying = server.waitForActiveQuery("COPY sample_blocks");
   server.stop();
   const int code = waitExit(sync);
   const std::string log = fileText(dir.file("sync.log"));

@@ -18,6 +18,7 @@
 #include <string>
 
 #include "palpa/centre/centre_schema.h"
+#include "palpa/centre/centre_source.h"
 #include "palpa/centre/session_upload.h"
 #include "palpa/centre/station_sync.h"
 #include "palpa/data/session_store.h"
@@ -102,7 +103,9 @@ struct Fixture {
         store.endSession(id, "completed");
       }
       session.info = store.session(id);
-      session.samples = store.samples(id);
+      samples = store.samples(id);
+      session.sampleCount = samples.size();
+      session.samples = feedOf(samples);
       session.events = store.events(id);
       session.metrics = store.metrics(id);
       session.breakdownJson = store.breakdown(id);
@@ -126,11 +129,12 @@ struct Fixture {
   std::string stationPath() const { return (dir / "station.db").string(); }
 
   // Empties the session tables (the stations and logins stay): the next upload is a first one.
-  void clear() { exec(owner, "TRUNCATE sessions, samples, events, metrics, trainees"); }
+  void clear() { exec(owner, "TRUNCATE sessions, sample_blocks, events, metrics, trainees"); }
 
   const std::filesystem::path dir =
       std::filesystem::temp_directory_path() / ("palpa_centre_bench_" + std::to_string(getpid()));
   test::PostgresServer server;
+  std::vector<core::ServoSample> samples;  // the session's, in memory
   SessionUpload session;
   PGconn* owner = nullptr;
 };
@@ -166,7 +170,7 @@ void BM_UploadSession(benchmark::State& state) {
         state.SkipWithError("the session was already there");
         break;
       }
-      uploaded += static_cast<std::int64_t>(f.session.samples.size());
+      uploaded += static_cast<std::int64_t>(f.samples.size());
       state.PauseTiming();
       f.clear();
       state.ResumeTiming();
@@ -224,8 +228,37 @@ BENCHMARK(BM_SyncStation)
     ->UseRealTime()
     ->Unit(benchmark::kMillisecond);
 
+// Reading one such session's samples back from the centre, as review and rescoring do
+// (CentreSource::samples): the server's blocks, unpacked and in order, into ServoSamples.
+void BM_ReadSession(benchmark::State& state) {
+  Fixture* fixturePtr = fixture(state);
+  if (fixturePtr == nullptr) return;
+  Fixture& f = *fixturePtr;
+  std::int64_t read = 0;
+  try {
+    f.clear();
+    SessionUploader(f.server.url(kDatabase)).upload(f.session);
+    const CentreSource centre(f.server.url(kDatabase));
+    const std::int64_t id = centre.findSession(f.session.info.uuid);
+    for (auto _ : state) {
+      const std::vector<core::ServoSample> samples = centre.samples(id);
+      if (samples.size() != f.samples.size()) {
+        state.SkipWithError("not every sample was read back");
+        break;
+      }
+      read += static_cast<std::int64_t>(samples.size());
+    }
+  } catch (const std::exception& e) {
+    state.SkipWithError(e.what());
+    return;
+  }
+  state.counters["samples_per_s"] =
+      benchmark::Counter(static_cast<double>(read), benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_ReadSession)->UseRealTime()->Unit(benchmark::kMillisecond);
+
 // The upload's own side alone: the binary COPY rows of the session's samples, as
-// appendSampleRow writes them, without sending them. What the client costs of the figure above.
+// appendSampleBlock writes them, without sending them. What the client costs of the figure above.
 void BM_FormatSamples(benchmark::State& state) {
   Fixture* fixturePtr = fixture(state);
   if (fixturePtr == nullptr) return;
@@ -233,16 +266,22 @@ void BM_FormatSamples(benchmark::State& state) {
   std::string text;
   std::array<unsigned char, 16> uuid{};
   parseUuid(f.session.info.uuid, uuid);
+  SampleBlockScratch scratch;
+  const std::span<const core::ServoSample> all(f.samples);
   for (auto _ : state) {
     text.clear();
-    for (const core::ServoSample& s : f.session.samples) appendSampleRow(text, uuid, s);
+    for (std::size_t first = 0; first < all.size(); first += kSamplesPerBlock) {
+      const std::size_t n = std::min<std::size_t>(kSamplesPerBlock, all.size() - first);
+      appendSampleBlock(text, uuid, static_cast<int>(first / kSamplesPerBlock),
+                        all.subspan(first, n), scratch);
+    }
     benchmark::DoNotOptimize(text.data());
   }
   state.counters["samples_per_s"] = benchmark::Counter(
-      static_cast<double>(state.iterations()) * static_cast<double>(f.session.samples.size()),
+      static_cast<double>(state.iterations()) * static_cast<double>(f.samples.size()),
       benchmark::Counter::kIsRate);
   state.counters["bytes_per_sample"] =
-      static_cast<double>(text.size()) / static_cast<double>(f.session.samples.size());
+      static_cast<double>(text.size()) / static_cast<double>(f.samples.size());
 }
 BENCHMARK(BM_FormatSamples)->Unit(benchmark::kMillisecond);
 

@@ -46,8 +46,10 @@ class CentreSchemaTest : public ::testing::Test {
     return s_server->url(m_database, user);
   }
 
-  // A station, a trainee and a session of it with one sample, written as the owner.
-  static void addSession(pqxx::connection& c, const std::string& station, const std::string& uuid) {
+  // A station, a trainee and a session of it with one sample, written as the owner
+  // (Without the sample when `withSample` is false: a version 1 database has no blocks.)
+  static void addSession(pqxx::connection& c, const std::string& station, const std::string& uuid,
+                         bool withSample = true) {
     pqxx::work w(c);
     w.exec_params0("INSERT INTO stations (id, name) VALUES ($1, $1) ON CONFLICT DO NOTHING",
                    station);
@@ -56,13 +58,19 @@ class CentreSchemaTest : public ::testing::Test {
         "RETURNING id",
         "trainee of " + station);
     w.exec_params0(insertSessionSql(), uuid, station, trainee[0].as<long long>());
-    std::string columns = "session_uuid", values = "$1";
+    if (withSample) w.exec_params0(insertBlockSql(), uuid);
+    w.commit();
+  }
+
+  // Block `block` of one sample, every column 0, of the session $1.
+  static std::string insertBlockSql(int block = 0) {
+    std::string columns = "session_uuid, block, sample_count",
+                values = "$1, " + std::to_string(block) + ", 1";
     for (const data::SampleField& field : data::kSampleFields) {
       columns += std::string(", ") + field.column;
-      values += ", 0";
+      values += ", '{0}'";
     }
-    w.exec_params0("INSERT INTO samples (" + columns + ") VALUES (" + values + ")", uuid);
-    w.commit();
+    return "INSERT INTO sample_blocks (" + columns + ") VALUES (" + values + ")";
   }
 
   static std::string insertSessionSql() {
@@ -122,6 +130,76 @@ TEST_F(CentreSchemaTest, MigratingTwiceIsANoOp) {
   EXPECT_EQ(snapshot(), before);
 }
 
+// A version 1 centre, a row a sample, brought to version 2: every sample moved into blocks of
+// kSamplesPerBlock in (tick, tool) order, whatever order the rows were stored in, and read back
+// through the view as it was, NULLs included.
+TEST_F(CentreSchemaTest, AVersionOneDatabasesSamplesMoveIntoBlocksUnchanged) {
+  pqxx::connection c(url());
+  {
+    pqxx::work w(c);
+    w.exec0(centreMigrationSql(1));
+    w.exec0("UPDATE schema_version SET version = 1");
+    w.commit();
+  }
+  addSession(c, "a", kStationASession, false);
+  addSession(c, "b", kStationBSession, false);
+  // Sample g of a session is tick g / 2 of hand g % 2; every other column a value of g and
+  // of the column's place k; t_s NULL at g = 7.
+  std::string columns = "session_uuid", values = "$1";
+  for (int k = 0; k < data::kSampleFieldCount; ++k) {
+    const data::SampleField& field = data::kSampleFields[k];
+    const std::string column = field.column;
+    columns += ", " + column;
+    values += column == "tick"   ? ", g / 2"
+              : column == "tool" ? ", g % 2"
+              : column == "t_s"  ? ", CASE WHEN g = 7 THEN NULL ELSE g * 0.001 END"
+              : field.kind == data::SampleKind::Integer ? ", g * 37 + " + std::to_string(k)
+                                                        : ", g + " + std::to_string(k) + " / 64.0";
+  }
+  {
+    pqxx::work w(c);
+    const std::string insert = "INSERT INTO samples (" + columns + ") SELECT " + values +
+                               " FROM generate_series(0, $2 - 1) g ORDER BY random()";
+    w.exec_params0(insert, kStationASession, 2500);
+    w.exec_params0(insert, kStationBSession, 10);
+    w.commit();
+  }
+  CentreDb db(url());
+  db.migrate();
+  EXPECT_EQ(db.schemaVersion(), kCentreSchemaVersion);
+  pqxx::work w(c);
+  EXPECT_EQ(w.exec1("SELECT string_agg(block || ':' || sample_count || ':' || tick[1], ' ' "
+                    "ORDER BY session_uuid, block) FROM sample_blocks")[0]
+                .as<std::string>(),
+            "0:1000:0 1:1000:500 2:500:1000 0:10:0");
+  const pqxx::result rows =
+      w.exec_params("SELECT " + data::sampleColumnList() +
+                        " FROM samples WHERE session_uuid = $1 ORDER BY tick, tool",
+                    kStationASession);
+  ASSERT_EQ(rows.size(), 2500u);
+  for (int g = 0; g < 2500; ++g) {
+    const pqxx::row row = rows[g];
+    for (int k = 0; k < data::kSampleFieldCount; ++k) {
+      const data::SampleField& field = data::kSampleFields[k];
+      const std::string column = field.column;
+      if (column == "tick") {
+        ASSERT_EQ(row[k].as<long long>(), g / 2);
+      } else if (column == "tool") {
+        ASSERT_EQ(row[k].as<long long>(), g % 2);
+      } else if (column == "t_s") {
+        ASSERT_EQ(row[k].is_null(), g == 7) << g;
+        if (g != 7) {
+          ASSERT_DOUBLE_EQ(row[k].as<double>(), g * 0.001);
+        }
+      } else if (field.kind == data::SampleKind::Integer) {
+        ASSERT_EQ(row[k].as<long long>(), g * 37 + k) << column;
+      } else {
+        ASSERT_EQ(row[k].as<double>(), g + k / 64.0) << column;  // exact in binary
+      }
+    }
+  }
+}
+
 TEST_F(CentreSchemaTest, NewerDatabaseIsRefusedNamingIt) {
   CentreDb(url()).migrate();
   {
@@ -151,29 +229,67 @@ TEST_F(CentreSchemaTest, SamplesColumnsAreTheSampleFields) {
   CentreDb(url()).migrate();
   pqxx::connection c(url());
   pqxx::work w(c);
+  // The view a reader sees, a row a sample: kSampleFields' columns with their types.
   const pqxx::result columns = w.exec(
-      "SELECT column_name, data_type, is_nullable FROM information_schema.columns "
+      "SELECT column_name, data_type FROM information_schema.columns "
       "WHERE table_name = 'samples' ORDER BY ordinal_position");
   ASSERT_EQ(columns.size(), std::size(data::kSampleFields) + 1);
   EXPECT_EQ(columns[0][0].as<std::string>(), "session_uuid");
+  // The blocks it is made of: an array a column, none of them NULL.
+  const pqxx::result arrays = w.exec(
+      "SELECT column_name, udt_name, is_nullable FROM information_schema.columns "
+      "WHERE table_name = 'sample_blocks' ORDER BY ordinal_position");
+  ASSERT_EQ(arrays.size(), std::size(data::kSampleFields) + 3);
+  EXPECT_EQ(arrays[1][0].as<std::string>(), "block");
+  EXPECT_EQ(arrays[2][0].as<std::string>(), "sample_count");
   for (std::size_t k = 0; k < std::size(data::kSampleFields); ++k) {
     const data::SampleField& field = data::kSampleFields[k];
     std::string lower = field.column;
     for (char& ch : lower) ch = static_cast<char>(std::tolower(ch));
+    const bool real = field.kind == data::SampleKind::Real;
     const pqxx::row column = columns[static_cast<pqxx::result::size_type>(k + 1)];
     EXPECT_EQ(column[0].as<std::string>(), lower);
-    const bool real = field.kind == data::SampleKind::Real;
     EXPECT_EQ(column[1].as<std::string>(), real ? "double precision" : "bigint") << lower;
-    EXPECT_EQ(column[2].as<std::string>(), real ? "YES" : "NO") << lower;
+    const pqxx::row array = arrays[static_cast<pqxx::result::size_type>(k + 3)];
+    EXPECT_EQ(array[0].as<std::string>(), lower);
+    EXPECT_EQ(array[1].as<std::string>(), real ? "_float8" : "_int8") << lower;
+    EXPECT_EQ(array[2].as<std::string>(), "NO") << lower;
   }
   const pqxx::result key = w.exec(
       "SELECT a.attname FROM pg_index i JOIN pg_attribute a ON a.attrelid = i.indrelid AND "
-      "a.attnum = ANY(i.indkey) WHERE i.indrelid = 'samples'::regclass AND i.indisprimary "
+      "a.attnum = ANY(i.indkey) WHERE i.indrelid = 'sample_blocks'::regclass AND i.indisprimary "
       "ORDER BY array_position(i.indkey::int2[], a.attnum)");
-  ASSERT_EQ(key.size(), 3u);
+  ASSERT_EQ(key.size(), 2u);
   EXPECT_EQ(key[0][0].as<std::string>(), "session_uuid");
-  EXPECT_EQ(key[1][0].as<std::string>(), "tick");
-  EXPECT_EQ(key[2][0].as<std::string>(), "tool");
+  EXPECT_EQ(key[1][0].as<std::string>(), "block");
+}
+
+// A block whose arrays disagree with its count, or an integer column with a NULL, is refused:
+// the view would pad the short arrays with NULLs, or give a tick of NULL.
+TEST_F(CentreSchemaTest, ABlockIsRefusedUnlessItsArraysAreItsCountLongAndItsIntegersAreSet) {
+  CentreDb(url()).migrate();
+  pqxx::connection c(url());
+  addSession(c, "a", kStationASession);
+  const std::string good = insertBlockSql();
+  const auto refused = [&](const std::string& from, const std::string& to) {
+    std::string sql = good;
+    sql.replace(sql.find(from), from.size(), to);
+    pqxx::work w(c);
+    EXPECT_THROW(w.exec_params0(sql, kStationASession), pqxx::check_violation) << sql;
+  };
+  refused("$1, 0, 1", "$1, 1, 2");                   // two samples said, one given
+  refused("$1, 0, 1, '{0}'", "$1, 1, 1, '{0,1}'");   // a tick too many
+  refused("$1, 0, 1, '{0}'", "$1, 1, 1, '{NULL}'");  // no tick
+  refused("$1, 0, 1", "$1, -1, 1");                  // a negative block
+  // A NULL double is a NaN the station stored: kept.
+  std::string nan = good;
+  const std::string firstReal = "'{0}', '{0}', '{0}'";  // tick, tool, t_s
+  nan.replace(nan.find(firstReal), firstReal.size(), "'{1}', '{0}', '{NULL}'");
+  nan.replace(nan.find("$1, 0, 1"), 8, "$1, 1, 1");
+  pqxx::work w(c);
+  w.exec_params0(nan, kStationASession);
+  EXPECT_EQ(w.exec1("SELECT count(*) FROM samples WHERE t_s IS NULL")[0].as<int>(), 1);
+  EXPECT_EQ(w.exec1("SELECT count(*) FROM samples")[0].as<int>(), 2);
 }
 
 TEST_F(CentreSchemaTest, WorkerCannotUpdateOrDeleteSamples) {
@@ -183,12 +299,18 @@ TEST_F(CentreSchemaTest, WorkerCannotUpdateOrDeleteSamples) {
   {
     pqxx::work w(c);
     w.exec0("SET LOCAL ROLE palpa_worker");
-    EXPECT_THROW(w.exec0("UPDATE samples SET fx_mN = 1"), pqxx::insufficient_privilege);
+    EXPECT_THROW(w.exec0("UPDATE sample_blocks SET fx_mN = '{1}'"), pqxx::insufficient_privilege);
   }
   {
     pqxx::work w(c);
     w.exec0("SET LOCAL ROLE palpa_worker");
-    EXPECT_THROW(w.exec0("DELETE FROM samples"), pqxx::insufficient_privilege);
+    EXPECT_THROW(w.exec0("DELETE FROM sample_blocks"), pqxx::insufficient_privilege);
+  }
+  {
+    // Nor through the view, which no one may write.
+    pqxx::work w(c);
+    w.exec0("SET LOCAL ROLE palpa_worker");
+    EXPECT_THROW(w.exec0("UPDATE samples SET fx_mN = 1"), pqxx::sql_error);
   }
   {
     pqxx::work w(c);
@@ -241,6 +363,11 @@ TEST_F(CentreSchemaTest, StationCannotInsertAnotherStationsSession) {
                                 "'grasp')",
                                 kStationASession),
                  pqxx::insufficient_privilege);
+  }
+  {
+    // Nor samples.
+    pqxx::work w(station);
+    EXPECT_THROW(w.exec_params0(insertBlockSql(1), kStationASession), pqxx::insufficient_privilege);
   }
   {
     // Nor read any samples (its own included: reading is the instructors').

@@ -350,11 +350,11 @@ TEST_F(ScoringQueueTest, AWorkerLoginClaimsAndFinishesButCannotTouchSamples) {
   pqxx::connection worker(url("w"));
   {
     pqxx::work w(worker);
-    EXPECT_THROW(w.exec0("UPDATE samples SET fx_mN = 1"), pqxx::insufficient_privilege);
+    EXPECT_THROW(w.exec0("UPDATE sample_blocks SET fx_mN = '{1}'"), pqxx::insufficient_privilege);
   }
   {
     pqxx::work w(worker);
-    EXPECT_THROW(w.exec0("DELETE FROM samples"), pqxx::insufficient_privilege);
+    EXPECT_THROW(w.exec0("DELETE FROM sample_blocks"), pqxx::insufficient_privilege);
   }
   {
     pqxx::work w(worker);

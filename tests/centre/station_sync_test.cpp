@@ -6,6 +6,7 @@
 
 #include <gtest/gtest.h>
 #include <signal.h>
+#include <sqlite3.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -262,7 +263,7 @@ TEST_F(StationSyncTest, ASyncKilledMidCopyLeavesNothingAndTheRerunCompletesIt) {
     _exit(0);
   }
   // Wait until the child's COPY is under way, then kill it without warning.
-  const bool copying = s_server->waitForActiveQuery("COPY samples");
+  const bool copying = s_server->waitForActiveQuery("COPY sample_blocks");
   kill(child, SIGKILL);
   int status = 0;
   waitpid(child, &status, 0);
@@ -270,7 +271,7 @@ TEST_F(StationSyncTest, ASyncKilledMidCopyLeavesNothingAndTheRerunCompletesIt) {
   ASSERT_TRUE(WIFSIGNALED(status));
   // The server notices the dead client and rolls its transaction back.
   for (int k = 0; k < 500 && count("SELECT count(*) FROM pg_stat_activity WHERE query LIKE "
-                                   "'COPY samples%'") > 0;
+                                   "'COPY sample_blocks%'") > 0;
        ++k) {
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }
@@ -282,6 +283,41 @@ TEST_F(StationSyncTest, ASyncKilledMidCopyLeavesNothingAndTheRerunCompletesIt) {
   EXPECT_EQ(rerun.sent, 1);
   EXPECT_EQ(count("SELECT count(*) FROM sessions"), 1);
   EXPECT_EQ(count("SELECT count(*) FROM samples"), 400000);
+}
+
+// The samples are read while they are sent: a station whose samples table holds fewer than
+// its session counts (a damaged file) fails that session whole, naming both counts, and the
+// sessions before it stay sent.
+TEST_F(StationSyncTest, ASessionWithFewerSamplesThanItCountsIsRefusedWhole) {
+  TempDir dir;
+  const std::string path = dir.file("station.db");
+  {
+    SessionStore store(path);
+    recordSession(store, "Ada", 1200, "completed");
+    recordSession(store, "Grace", 2500, "completed");
+  }
+  {
+    sqlite3* db = nullptr;
+    ASSERT_EQ(sqlite3_open(path.c_str(), &db), SQLITE_OK);
+    ASSERT_EQ(sqlite3_exec(db, "DELETE FROM samples WHERE session_id = 2 AND tick >= 2100", nullptr,
+                           nullptr, nullptr),
+              SQLITE_OK);
+    sqlite3_close(db);
+  }
+  SessionStore store(path);
+  SessionUploader server(url());
+  try {
+    syncStation(store, server);
+    FAIL() << "a session short of samples was sent";
+  } catch (const LoadError& e) {
+    const std::string message = e.what();
+    EXPECT_NE(message.find("2100 samples read, not the 2500 the session counts"), std::string::npos)
+        << message;
+    EXPECT_NE(message.find(store.session(2).uuid), std::string::npos) << message;
+  }
+  EXPECT_EQ(count("SELECT count(*) FROM sessions"), 1);
+  EXPECT_EQ(count("SELECT count(*) FROM samples"), 1200);
+  EXPECT_EQ(count("SELECT count(*) FROM sample_blocks"), 2);
 }
 
 TEST_F(StationSyncTest, AStoppedServerIsAnErrorNamingItAndTheRerunCompletes) {

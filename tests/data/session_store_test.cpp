@@ -409,6 +409,36 @@ TEST(SessionStore, SamplesRoundTripBitExactInTickOrder) {
   EXPECT_EQ(store.session(session).samples, 1000);
 }
 
+TEST(SessionStore, GivesASessionsSamplesInPiecesInTickOrder) {
+  TempDir dir;
+  SessionStore store(dir.file("s.db"));
+  const std::int64_t session = store.beginSession(sessionStart("Ada"));
+  const std::int64_t other = store.beginSession(sessionStart("Grace"));
+  store.appendSamples(session, samplesFrom(1000, 1500));  // out of order on purpose
+  store.appendSamples(session, samplesFrom(0, 1000));
+  store.appendSamples(other, samplesFrom(0, 10));
+  std::vector<std::size_t> sizes;
+  std::vector<core::ServoSample> gathered;
+  const std::uint64_t given =
+      store.forEachSamplePiece(session, 1000, [&](std::span<const core::ServoSample> piece) {
+        sizes.push_back(piece.size());
+        gathered.insert(gathered.end(), piece.begin(), piece.end());
+      });
+  EXPECT_EQ(given, 2500u);
+  EXPECT_EQ(sizes, (std::vector<std::size_t>{1000, 1000, 500}));
+  const std::vector<core::ServoSample> whole = store.samples(session);
+  ASSERT_EQ(gathered.size(), whole.size());
+  for (std::size_t k = 0; k < whole.size(); ++k) {
+    ASSERT_EQ(gathered[k].tick, k);
+    expectSameSample(gathered[k], whole[k]);
+  }
+  // A session without samples gives no piece.
+  const std::int64_t empty = store.beginSession(sessionStart("Ada"));
+  int pieces = 0;
+  EXPECT_EQ(store.forEachSamplePiece(empty, 1000, [&](auto) { ++pieces; }), 0u);
+  EXPECT_EQ(pieces, 0);
+}
+
 TEST(SessionStore, EventsMetricsScoreAndBreakdownRoundTrip) {
   TempDir dir;
   SessionStore store(dir.file("s.db"));

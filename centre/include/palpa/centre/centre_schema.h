@@ -4,16 +4,20 @@
 // events and metrics, and the roles that may read and write them. Its schema is versioned
 // like the stations' SQLite one: a schema_version table, each migration in one transaction,
 // a database newer than the build refused.
+#include <cstddef>
 #include <memory>
 #include <string>
 
 namespace palpa::centre {
 
 // The schema version this build writes; migrate() brings an older database up to it.
-inline constexpr int kCentreSchemaVersion = 1;
+inline constexpr int kCentreSchemaVersion = 2;
+
+// The most samples one row of sample_blocks holds (version 2): a second of one hand at 1 kHz.
+inline constexpr std::size_t kSamplesPerBlock = 1000;
 
 // The SQL that takes a version `version - 1` database to `version` (1..kCentreSchemaVersion).
-// The samples table's columns are generated from data's kSampleFields.
+// The samples' columns are generated from data's kSampleFields.
 std::string centreMigrationSql(int version);
 
 // `url` without its password (user:password@ in a URL, password=... in a URL's query or in a

@@ -3,10 +3,14 @@
 // Sending one station session to the centre server: everything about it in one transaction,
 // its samples by COPY, so that the server has it whole or not at all.
 #include <array>
+#include <cstdint>
+#include <functional>
 #include <memory>
+#include <span>
 #include <string>
 #include <vector>
 
+#include "palpa/centre/sample_block.h"
 #include "palpa/core/servo_sample.h"
 #include "palpa/data/session_store.h"
 
@@ -14,10 +18,20 @@ namespace palpa::centre {
 
 class PgConnection;
 
+// Gives `take` a session's samples in (tick, tool) order, a piece at a time, as it reads
+// them (SessionStore::forEachSamplePiece, or samples in memory: feedOf). Pieces of
+// kSamplesPerBlock cost the upload no copy.
+using SampleFeed =
+    std::function<void(const std::function<void(std::span<const core::ServoSample>)>& take)>;
+
+// The samples in memory, as a feed.
+SampleFeed feedOf(std::span<const core::ServoSample> samples);
+
 // A session as the station recorded it: what the server stores of it.
 struct SessionUpload {
-  data::SessionInfo info;  // its uuid, station, trainee, organ and scenario snapshots, ...
-  std::vector<core::ServoSample> samples;
+  data::SessionInfo info;         // its uuid, station, trainee, organ and scenario snapshots, ...
+  std::uint64_t sampleCount = 0;  // how many `samples` gives: the upload fails unless it is so
+  SampleFeed samples;             // read while they are sent, so the two overlap
   std::vector<data::SessionEvent> events;
   std::vector<data::Metric> metrics;
   std::string breakdownJson;  // empty if unscored
@@ -49,10 +63,5 @@ class SessionUploader {
 void appendCopyText(std::string& out, const std::string& text);
 // A uuid's 16 bytes from its 36-character text; false if it is not one.
 bool parseUuid(const std::string& text, std::array<unsigned char, 16>& out);
-// One sample's row of a binary COPY (the session's uuid, then kSampleFields' columns, each
-// big-endian), appended to `out`: integers and doubles bit for bit, NaN as NULL, as the
-// station stores it.
-void appendSampleRow(std::string& out, const std::array<unsigned char, 16>& uuid,
-                     const core::ServoSample& s);
 
 }  // namespace palpa::centre

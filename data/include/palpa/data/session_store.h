@@ -1,6 +1,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <span>
@@ -77,6 +78,12 @@ class SessionStore final : public SessionSource {
   SessionInfo session(std::int64_t id) const override;
   std::int64_t findSession(const std::string& text) const override;
   std::vector<core::ServoSample> samples(std::int64_t session) const override;
+  // The same samples, in the same order, given to `take` a piece at a time as they are read:
+  // pieces of `pieceSize` (> 0), the last one shorter. Memory stays one piece, however long the
+  // session. Returns how many samples it gave.
+  std::uint64_t forEachSamplePiece(
+      std::int64_t session, std::size_t pieceSize,
+      const std::function<void(std::span<const core::ServoSample>)>& take) const;
   std::optional<std::uint64_t> lastTick(std::int64_t session) const;  // none without samples
   std::vector<SessionEvent> events(std::int64_t session) const override;
   std::vector<Metric> metrics(std::int64_t session) const override;
