@@ -12,6 +12,7 @@
 
 #include <array>
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <memory>
 #include <stdexcept>
@@ -128,6 +129,15 @@ struct Fixture {
   // A station's database of kStationSessions such sessions, kept for the run.
   std::string stationPath() const { return (dir / "station.db").string(); }
 
+  // The bytes sample_blocks takes on disk, with its TOAST table and indexes.
+  double sampleBytes() const {
+    PGresult* r = PQexec(owner, "SELECT pg_total_relation_size('sample_blocks')");
+    const double bytes =
+        PQresultStatus(r) == PGRES_TUPLES_OK ? std::atof(PQgetvalue(r, 0, 0)) : 0.0;
+    PQclear(r);
+    return bytes;
+  }
+
   // Empties the session tables (the stations and logins stay): the next upload is a first one.
   void clear() { exec(owner, "TRUNCATE sessions, sample_blocks, events, metrics, trainees"); }
 
@@ -161,6 +171,7 @@ void BM_UploadSession(benchmark::State& state) {
   Fixture& f = *fixturePtr;
   const bool asStation = state.range(0) == 1;
   std::int64_t uploaded = 0;
+  double diskBytes = 0.0;
   try {
     f.clear();
     SessionUploader uploader(asStation ? f.server.url(kDatabase, kStationLogin)
@@ -172,6 +183,7 @@ void BM_UploadSession(benchmark::State& state) {
       }
       uploaded += static_cast<std::int64_t>(f.samples.size());
       state.PauseTiming();
+      diskBytes = f.sampleBytes();
       f.clear();
       state.ResumeTiming();
     }
@@ -182,6 +194,8 @@ void BM_UploadSession(benchmark::State& state) {
   }
   state.SetLabel(asStation ? "as a palpa_station login" : "as the owner");
   state.SetItemsProcessed(uploaded);
+  // What the centre's disk holds a sample in: the blocks, their out-of-line arrays and the key.
+  state.counters["disk_bytes_per_sample"] = diskBytes / static_cast<double>(f.samples.size());
   state.counters["samples_per_s"] =
       benchmark::Counter(static_cast<double>(uploaded), benchmark::Counter::kIsRate);
 }
