@@ -185,6 +185,7 @@ UploadStatus SessionUploader::upload(const SessionUpload& session) {
                  sent += samples.size();
                  flush();
                };
+               if (!session.samples) throw LoadError(pg.url(), 0, what + ": no samples given");
                session.samples([&](std::span<const core::ServoSample> piece) {
                  if (pending.empty() && piece.size() == kSamplesPerBlock) {
                    send(piece);

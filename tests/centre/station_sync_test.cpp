@@ -285,6 +285,45 @@ TEST_F(StationSyncTest, ASyncKilledMidCopyLeavesNothingAndTheRerunCompletesIt) {
   EXPECT_EQ(count("SELECT count(*) FROM samples"), 400000);
 }
 
+// However a feed cuts a session's samples, the server stores them in blocks of
+// kSamplesPerBlock, the last one shorter, and gives them back in order.
+TEST_F(StationSyncTest, PiecesOfAnySizeAreStoredInBlocksOfAThousand) {
+  TempDir dir;
+  SessionStore store(dir.file("station.db"));
+  const std::int64_t id = recordSession(store, "Ada", 3210, "completed");
+  const std::vector<core::ServoSample> samples = store.samples(id);
+  SessionUpload upload;
+  upload.info = store.session(id);
+  upload.sampleCount = samples.size();
+  upload.samples = [&](const std::function<void(std::span<const core::ServoSample>)>& take) {
+    std::size_t first = 0;
+    for (const std::size_t n : {1, 999, 1500, 0, 3, 497, 210}) {
+      take(std::span(samples).subspan(first, n));
+      first += n;
+    }
+  };
+  SessionUploader server(url());
+  ASSERT_EQ(server.upload(upload), UploadStatus::Sent);
+  pqxx::connection c(url());
+  pqxx::nontransaction n(c);
+  EXPECT_EQ(
+      n.exec1("SELECT string_agg(sample_count::text, ' ' ORDER BY block) FROM sample_blocks")[0]
+          .as<std::string>(),
+      "1000 1000 1000 210");
+  const std::vector<core::ServoSample> back =
+      CentreSource(url()).samples(CentreSource(url()).findSession(upload.info.uuid));
+  ASSERT_EQ(back.size(), samples.size());
+  for (std::size_t k = 0; k < back.size(); ++k) {
+    ASSERT_EQ(back[k].tick, samples[k].tick);
+    ASSERT_EQ(std::memcmp(back[k].force_mN, samples[k].force_mN, sizeof back[k].force_mN), 0);
+  }
+  // A feed that gives fewer samples than it was said to: refused whole.
+  upload.info.uuid = "00000000-0000-4000-8000-0000000000aa";
+  upload.sampleCount = samples.size() + 1;
+  EXPECT_THROW(server.upload(upload), LoadError);
+  EXPECT_EQ(count("SELECT count(*) FROM sessions"), 1);
+}
+
 // The samples are read while they are sent: a station whose samples table holds fewer than
 // its session counts (a damaged file) fails that session whole, naming both counts, and the
 // sessions before it stay sent.
