@@ -243,6 +243,9 @@ std::string sampleBlocksSql() {
          "CREATE TRIGGER sample_blocks_of_visible_sessions AFTER INSERT ON sample_blocks "
          "FOR EACH ROW EXECUTE FUNCTION palpa_block_of_visible_session();\n"
          "GRANT INSERT ON sample_blocks TO palpa_station;\n"
+         // Version 1 left it out: a station's login could not read the version, so `palpa
+         // sync` failed before sending anything.
+         "GRANT SELECT ON schema_version TO palpa_station;\n"
          "GRANT SELECT ON sample_blocks, samples TO palpa_instructor, palpa_worker;\n";
 }
 

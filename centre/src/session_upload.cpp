@@ -139,6 +139,32 @@ bool SessionUploader::has(const std::string& uuid) {
              .rows() > 0;
 }
 
+void SessionUploader::checkStation(const std::string& stationId) {
+  const PgResult r =
+      m_connection->exec("checking which station this login uploads as",
+                         "SELECT row_security_active('sessions'), current_user, "
+                         "(SELECT station_id FROM station_logins WHERE login = current_user)",
+                         {}, PGRES_TUPLES_OK);
+  if (r.text(0, 0) != "t") return;  // not under the policies: the owner
+  const std::string login = r.text(0, 1);
+  if (r.isNull(0, 2)) {
+    throw LoadError(m_connection->url(), 0,
+                    "login " + login +
+                        " uploads as no station: as the database's owner, run "
+                        "INSERT INTO stations (id) VALUES ('" +
+                        stationId +
+                        "') ON CONFLICT DO NOTHING; INSERT INTO station_logins (login, "
+                        "station_id) VALUES ('" +
+                        login + "', '" + stationId + "')");
+  }
+  if (r.text(0, 2) != stationId) {
+    throw LoadError(m_connection->url(), 0,
+                    "login " + login + " uploads as station " + r.text(0, 2) +
+                        ", and this database is station " + stationId +
+                        "'s: each station needs a login of its own");
+  }
+}
+
 UploadStatus SessionUploader::upload(const SessionUpload& session) {
   const PgConnection& pg = *m_connection;
   const data::SessionInfo& s = session.info;

@@ -55,6 +55,7 @@ SyncReport syncStation(const data::SessionStore& store, SessionUploader& server,
                        const std::function<void(const data::SessionInfo&, bool sent)>& progress) {
   const auto t0 = std::chrono::steady_clock::now();
   SyncReport report;
+  server.checkStation(store.stationId());
   for (const data::SessionInfo& info : store.sessions()) {
     if (!finished(info)) {
       ++report.stillRunning;
@@ -75,6 +76,7 @@ SyncReport syncStation(const std::string& dbPath, const std::string& url, int co
   std::vector<data::SessionInfo> todo;
   {
     const data::SessionStore store(dbPath);
+    SessionUploader(url).checkStation(store.stationId());
     for (const data::SessionInfo& info : store.sessions()) {
       if (finished(info)) {
         todo.push_back(info);

@@ -237,9 +237,42 @@ TEST_F(StationSyncTest, AStationsLoginSendsItsOwnSessionsAndNoOtherStations) {
   EXPECT_EQ(sent.sent, 1);
   EXPECT_EQ(sent.samples, 5000u);
   EXPECT_EQ(syncStation(mine, station).alreadyThere, 1);
-  EXPECT_THROW(syncStation(theirs, station), LoadError);
+  try {
+    syncStation(theirs, station);
+    ADD_FAILURE() << "a login sent another station's sessions";
+  } catch (const LoadError& e) {
+    const std::string message = e.what();
+    EXPECT_NE(message.find("login station_login uploads as station " + mine.stationId() +
+                           ", and this database is station " + theirs.stationId() + "'s"),
+              std::string::npos)
+        << message;
+  }
   EXPECT_EQ(count("SELECT count(*) FROM sessions"), 1);
   EXPECT_EQ(count("SELECT count(*) FROM samples"), 5000);
+  // A station's login mapped to no station is told how to register it, before anything is sent.
+  {
+    pqxx::connection owner(url());
+    pqxx::work w(owner);
+    w.exec0(
+        "DO $$ BEGIN IF NOT EXISTS (SELECT 1 FROM pg_roles WHERE rolname = 'unmapped_login') "
+        "THEN CREATE ROLE unmapped_login LOGIN IN ROLE palpa_station; END IF; END $$");
+    w.commit();
+  }
+  SessionUploader unmapped(s_server->url(m_database, "unmapped_login"));
+  try {
+    syncStation(theirs, unmapped);
+    ADD_FAILURE() << "an unmapped login sent sessions";
+  } catch (const LoadError& e) {
+    const std::string message = e.what();
+    EXPECT_NE(message.find("login unmapped_login uploads as no station"), std::string::npos)
+        << message;
+    EXPECT_NE(message.find("INSERT INTO station_logins (login, station_id) VALUES "
+                           "('unmapped_login', '" +
+                           theirs.stationId() + "')"),
+              std::string::npos)
+        << message;
+  }
+  EXPECT_EQ(count("SELECT count(*) FROM sessions"), 1);
 }
 
 // kill -9 of a sync while the server is taking a session's samples: the session's

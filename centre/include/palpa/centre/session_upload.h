@@ -53,6 +53,10 @@ class SessionUploader {
   SessionUploader& operator=(const SessionUploader&) = delete;
 
   bool has(const std::string& uuid);
+  // Throws LoadError, saying what to do, unless this connection may upload `stationId`'s
+  // sessions: a login under the sessions' row-level security (a palpa_station one) must be
+  // mapped to that station in station_logins; the owner may upload any station's.
+  void checkStation(const std::string& stationId);
   UploadStatus upload(const SessionUpload& session);
 
  private:
