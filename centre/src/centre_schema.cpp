@@ -184,6 +184,35 @@ $$;
   return sql;
 }
 
+// The check that a station's rows belong to a session it may see, version 2's, for a block's
+// row trigger and for the events' and metrics' statement triggers. It names public.sessions,
+// with pg_temp searched last: in version 1's, a station's login could make a temporary table
+// named sessions holding another station's uuid, and it stood in for the real one (temporary
+// tables are searched first unless named).
+const char* visibilityCheckV2Sql() {
+  return R"sql(
+CREATE OR REPLACE FUNCTION palpa_rows_of_visible_sessions() RETURNS trigger LANGUAGE plpgsql
+SET search_path = pg_catalog, public, pg_temp AS $$
+DECLARE
+  visible BOOLEAN;
+BEGIN
+  -- Each branch is planned only when it runs: new_rows exists for statement triggers only.
+  IF TG_LEVEL = 'ROW' THEN
+    visible := EXISTS (SELECT 1 FROM public.sessions s WHERE s.uuid = NEW.session_uuid);
+  ELSE
+    visible := NOT EXISTS (SELECT 1 FROM new_rows n WHERE NOT EXISTS (
+                 SELECT 1 FROM public.sessions s WHERE s.uuid = n.session_uuid));
+  END IF;
+  IF NOT visible THEN
+    RAISE EXCEPTION 'rows of % for a session that is not there or not this role''s',
+      TG_TABLE_NAME USING ERRCODE = 'insufficient_privilege';
+  END IF;
+  RETURN NULL;
+END
+$$;
+)sql";
+}
+
 // Version 2: the samples in blocks of up to kSamplesPerBlock, one row a block and one array
 // a column, in (tick, tool) order. A row a sample cost the server a tuple, a key entry and
 // the parsing of 37 fields for each (2.6 us a sample, most of a COPY's time); a block of a
@@ -196,7 +225,9 @@ $$;
 // transition table, which would copy every array once more. `samples` stays what it was to a
 // reader, a row a sample, as a view over the blocks (security_invoker: the reader's own rights on
 // sample_blocks apply, so a station still reads none). The migration moves a version 1 database's
-// samples into blocks. Like samplesSql, the columns are generated from kSampleFields.
+// samples into blocks, leaving those of sessions deleted since (version 1 had no foreign key;
+// with 30 rows a session instead of 30,000, the blocks can afford one, and a deleted session
+// takes its blocks with it). Like samplesSql, the columns are generated from kSampleFields.
 std::string sampleBlocksSql() {
   std::string arrays, checks, storage, unnested, aggregates, columns;
   for (const data::SampleField& field : data::kSampleFields) {
@@ -216,32 +247,23 @@ std::string sampleBlocksSql() {
   }
   const std::string perBlock = std::to_string(kSamplesPerBlock);
   return "CREATE TABLE sample_blocks (\n"
-         "  session_uuid UUID NOT NULL,\n"
+         "  session_uuid UUID NOT NULL REFERENCES sessions(uuid) ON DELETE CASCADE,\n"
          "  block INTEGER NOT NULL CHECK (block >= 0),\n"
          "  sample_count INTEGER NOT NULL CHECK (sample_count BETWEEN 1 AND " +
          perBlock + "),\n" + arrays + "  PRIMARY KEY (session_uuid, block),\n  CHECK (" + checks +
          ")\n);\n" + storage + "INSERT INTO sample_blocks SELECT session_uuid, (n - 1) / " +
          perBlock + ", count(*)" + aggregates +
          "\nFROM (SELECT *, row_number() OVER (PARTITION BY session_uuid ORDER BY tick, tool) "
-         "AS n FROM samples) numbered GROUP BY session_uuid, (n - 1) / " +
+         "AS n FROM samples WHERE session_uuid IN (SELECT uuid FROM sessions)) numbered "
+         "GROUP BY session_uuid, (n - 1) / " +
          perBlock + ";\n" +
          "DROP TABLE samples;\n"
          "CREATE VIEW samples WITH (security_invoker = true) AS\n"
          "  SELECT b.session_uuid, u.* FROM sample_blocks b,\n"
          "    unnest(" +
-         unnested + ") AS u(" + columns + ");\n" +
-         "CREATE FUNCTION palpa_block_of_visible_session() RETURNS trigger LANGUAGE plpgsql "
-         "AS $$\n"
-         "BEGIN\n"
-         "  IF NOT EXISTS (SELECT 1 FROM sessions s WHERE s.uuid = NEW.session_uuid) THEN\n"
-         "    RAISE EXCEPTION 'rows of % for a session that is not there or not this role''s',\n"
-         "      TG_TABLE_NAME USING ERRCODE = 'insufficient_privilege';\n"
-         "  END IF;\n"
-         "  RETURN NULL;\n"
-         "END\n"
-         "$$;\n"
+         unnested + ") AS u(" + columns + ");\n" + visibilityCheckV2Sql() +
          "CREATE TRIGGER sample_blocks_of_visible_sessions AFTER INSERT ON sample_blocks "
-         "FOR EACH ROW EXECUTE FUNCTION palpa_block_of_visible_session();\n"
+         "FOR EACH ROW EXECUTE FUNCTION palpa_rows_of_visible_sessions();\n"
          "GRANT INSERT ON sample_blocks TO palpa_station;\n"
          // Version 1 left it out: a station's login could not read the version, so `palpa
          // sync` failed before sending anything.

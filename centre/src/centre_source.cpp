@@ -4,6 +4,7 @@
 #include <charconv>
 #include <cmath>
 
+#include "palpa/centre/centre_schema.h"
 #include "palpa/centre/sample_block.h"
 #include "palpa/core/load_error.h"
 #include "palpa/data/sample_fields.h"
@@ -28,12 +29,15 @@ const std::string& sessionSelect() {
   return sql;
 }
 
-// A binary result's INTEGER sample_count in column 0.
+// A binary result's INTEGER sample_count in column 0, or 0 unless it is one of 1..
+// kSamplesPerBlock (the schema's bounds), so a damaged or hostile server cannot make the
+// reader allocate what it likes.
 std::size_t blockCount(const PgResult& r, int row) {
+  if (r.isNull(row, 0) || r.length(row, 0) != 4) return 0;
   const char* v = r.raw(row, 0);
   std::uint32_t n = 0;
-  for (int k = 0; k < 4 && k < r.length(row, 0); ++k) n = n << 8 | static_cast<unsigned char>(v[k]);
-  return n;
+  for (int k = 0; k < 4; ++k) n = n << 8 | static_cast<unsigned char>(v[k]);
+  return n <= kSamplesPerBlock ? n : 0;
 }
 
 data::SessionInfo readSession(const PgResult& r, int row) {
@@ -129,7 +133,12 @@ std::vector<core::ServoSample> CentreSource::samples(std::int64_t session) const
           "$1::bigint) ORDER BY block",
       {std::to_string(session)});
   std::size_t total = 0;
-  for (int row = 0; row < r.rows(); ++row) total += blockCount(r, row);
+  for (int row = 0; row < r.rows(); ++row) {
+    if (blockCount(r, row) == 0) {
+      throw LoadError(where(), 0, what + ": block " + std::to_string(row) + " has a bad count");
+    }
+    total += blockCount(r, row);
+  }
   std::vector<core::ServoSample> out(total);
   std::array<const char*, data::kSampleFieldCount> arrays{};
   std::array<int, data::kSampleFieldCount> lengths{};

@@ -139,23 +139,38 @@ bool SessionUploader::has(const std::string& uuid) {
              .rows() > 0;
 }
 
+namespace {
+
+// `text` as an SQL string literal's contents: each quote doubled.
+std::string sqlQuoted(const std::string& text) {
+  std::string out;
+  for (const char c : text) out += c == '\'' ? std::string("''") : std::string(1, c);
+  return out;
+}
+
+}  // namespace
+
 void SessionUploader::checkStation(const std::string& stationId) {
   const PgResult r =
       m_connection->exec("checking which station this login uploads as",
                          "SELECT row_security_active('sessions'), current_user, "
-                         "(SELECT station_id FROM station_logins WHERE login = current_user)",
+                         "(SELECT station_id FROM station_logins WHERE login = current_user), "
+                         "pg_has_role(current_user, 'palpa_station', 'MEMBER')",
                          {}, PGRES_TUPLES_OK);
   if (r.text(0, 0) != "t") return;  // not under the policies: the owner
   const std::string login = r.text(0, 1);
-  if (r.isNull(0, 2)) {
+  if (r.text(0, 3) != "t") {
     throw LoadError(m_connection->url(), 0,
                     "login " + login +
-                        " uploads as no station: as the database's owner, run "
-                        "INSERT INTO stations (id) VALUES ('" +
-                        stationId +
-                        "') ON CONFLICT DO NOTHING; INSERT INTO station_logins (login, "
-                        "station_id) VALUES ('" +
-                        login + "', '" + stationId + "')");
+                        " is not a station's (not in palpa_station): it may not upload sessions");
+  }
+  if (r.isNull(0, 2)) {
+    throw LoadError(m_connection->url(), 0,
+                    "login " + login + " uploads as no station: as the database's owner, run " +
+                        "INSERT INTO stations (id) VALUES ('" + sqlQuoted(stationId) +
+                        "') ON CONFLICT DO NOTHING; INSERT INTO station_logins (login, " +
+                        "station_id) VALUES ('" + sqlQuoted(login) + "', '" + sqlQuoted(stationId) +
+                        "')");
   }
   if (r.text(0, 2) != stationId) {
     throw LoadError(m_connection->url(), 0,

@@ -132,7 +132,7 @@ TEST_F(CentreSchemaTest, MigratingTwiceIsANoOp) {
 
 // A version 1 centre, a row a sample, brought to version 2: every sample moved into blocks of
 // kSamplesPerBlock in (tick, tool) order, whatever order the rows were stored in, and read back
-// through the view as it was, NULLs included.
+// through the view as it was, NULLs included; a deleted session's leftover rows dropped.
 TEST_F(CentreSchemaTest, AVersionOneDatabasesSamplesMoveIntoBlocksUnchanged) {
   pqxx::connection c(url());
   {
@@ -164,6 +164,18 @@ TEST_F(CentreSchemaTest, AVersionOneDatabasesSamplesMoveIntoBlocksUnchanged) {
     w.exec_params0(insert, kStationBSession, 10);
     w.commit();
   }
+  {
+    // Samples of a session deleted since (version 1 had no foreign key): not moved.
+    const char* dead = "00000000-0000-4000-8000-00000000dead";
+    addSession(c, "a", dead, false);
+    pqxx::work w(c);
+    w.exec_params0(
+        "INSERT INTO samples (" + columns + ") SELECT " + values + " FROM generate_series(0, 4) g",
+        dead);
+    w.exec_params0("DELETE FROM sessions WHERE uuid = $1", dead);
+    EXPECT_EQ(w.exec1("SELECT count(*) FROM samples")[0].as<int>(), 2515);
+    w.commit();
+  }
   CentreDb db(url());
   db.migrate();
   EXPECT_EQ(db.schemaVersion(), kCentreSchemaVersion);
@@ -172,6 +184,13 @@ TEST_F(CentreSchemaTest, AVersionOneDatabasesSamplesMoveIntoBlocksUnchanged) {
                     "ORDER BY session_uuid, block) FROM sample_blocks")[0]
                 .as<std::string>(),
             "0:1000:0 1:1000:500 2:500:1000 0:10:0");
+  // A session deleted now takes its blocks with it.
+  EXPECT_EQ(w.exec_params("DELETE FROM sessions WHERE uuid = $1", kStationBSession).affected_rows(),
+            1u);
+  EXPECT_EQ(w.exec_params1("SELECT count(*) FROM sample_blocks WHERE session_uuid = $1",
+                           kStationBSession)[0]
+                .as<int>(),
+            0);
   const pqxx::result rows =
       w.exec_params("SELECT " + data::sampleColumnList() +
                         " FROM samples WHERE session_uuid = $1 ORDER BY tick, tool",
@@ -368,6 +387,23 @@ TEST_F(CentreSchemaTest, StationCannotInsertAnotherStationsSession) {
     // Nor samples.
     pqxx::work w(station);
     EXPECT_THROW(w.exec_params0(insertBlockSql(1), kStationASession), pqxx::insufficient_privilege);
+  }
+  {
+    // Nor by a temporary table of its own named sessions, holding the other's uuid: the
+    // checks read public.sessions.
+    pqxx::work w(station);
+    w.exec0("CREATE TEMP TABLE sessions (uuid UUID)");
+    w.exec_params0("INSERT INTO sessions (uuid) VALUES ($1)", kStationASession);
+    EXPECT_THROW(w.exec_params0(insertBlockSql(2), kStationASession), pqxx::insufficient_privilege);
+  }
+  {
+    pqxx::work w(station);
+    w.exec0("CREATE TEMP TABLE sessions (uuid UUID)");
+    w.exec_params0("INSERT INTO sessions (uuid) VALUES ($1)", kStationASession);
+    EXPECT_THROW(w.exec_params0("INSERT INTO events (session_uuid, t_us, kind) VALUES ($1, 0, "
+                                "'grasp')",
+                                kStationASession),
+                 pqxx::insufficient_privilege);
   }
   {
     // Nor read any samples (its own included: reading is the instructors').

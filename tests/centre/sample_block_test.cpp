@@ -156,13 +156,30 @@ TEST(SampleBlock, MalformedArraysAreRefused) {
   swapped[0] = arrays[real];
   swappedLengths[0] = lengths[real];
   EXPECT_FALSE(readSampleBlock(swapped, swappedLengths, back));
-  // A NULL in the tick column.
-  std::string nulled(arrays[0], static_cast<std::size_t>(lengths[0]));
-  const char minusOne[4] = {'\xff', '\xff', '\xff', '\xff'};
-  std::memcpy(nulled.data() + 20, minusOne, 4);
+  // A NULL in the tick column, well formed (its length -1 and no value bytes), as a double
+  // column's NULL is and reads.
+  std::string nulled(arrays[0], 20);
+  nulled.append("\xff\xff\xff\xff", 4);
+  nulled.append(arrays[0] + 20 + 12, static_cast<std::size_t>(lengths[0]) - 20 - 12);
   std::vector<const char*> withNull = arrays;
+  std::vector<int> withNullLengths = lengths;
   withNull[0] = nulled.data();
-  EXPECT_FALSE(readSampleBlock(withNull, lengths, back));
+  withNullLengths[0] = static_cast<int>(nulled.size());
+  EXPECT_FALSE(readSampleBlock(withNull, withNullLengths, back));
+  // The same NULL in a double column reads as NaN.
+  std::string nan(arrays[real], 20);
+  nan.append("\xff\xff\xff\xff", 4);
+  nan.append(arrays[real] + 20 + 12, static_cast<std::size_t>(lengths[real]) - 20 - 12);
+  std::vector<const char*> withNan = arrays;
+  std::vector<int> withNanLengths = lengths;
+  withNan[real] = nan.data();
+  withNanLengths[real] = static_cast<int>(nan.size());
+  ASSERT_TRUE(readSampleBlock(withNan, withNanLengths, back));
+  double first = 0.0;
+  data::visitSample(back[0], [&](int k, auto v) {
+    if (k == real) first = static_cast<double>(v);
+  });
+  EXPECT_TRUE(std::isnan(first));
 }
 
 }  // namespace

@@ -81,6 +81,27 @@ class StationSyncTest : public ::testing::Test {
     return id;
   }
 
+  // A login role in `group`, made once for the cluster (whichever test runs first).
+  void addLogin(const std::string& login, const std::string& group) {
+    pqxx::connection owner(url());
+    pqxx::work w(owner);
+    w.exec0("DO $$ BEGIN IF NOT EXISTS (SELECT 1 FROM pg_roles WHERE rolname = '" + login +
+            "') THEN CREATE ROLE " + login + " LOGIN IN ROLE " + group + "; END IF; END $$");
+    w.commit();
+  }
+
+  // The error syncing `store` as `login` fails with, or "" (a test failure) if it sends.
+  std::string syncRefusal(const SessionStore& store, const std::string& login) {
+    try {
+      SessionUploader server(s_server->url(m_database, login));
+      syncStation(store, server);
+      ADD_FAILURE() << login << " synced";
+      return {};
+    } catch (const LoadError& e) {
+      return e.what();
+    }
+  }
+
   std::int64_t count(const std::string& sql) {
     pqxx::connection c(url());
     pqxx::nontransaction n(c);
@@ -221,12 +242,10 @@ TEST_F(StationSyncTest, AStationsLoginSendsItsOwnSessionsAndNoOtherStations) {
   SessionStore mine(dir.file("mine.db")), theirs(dir.file("theirs.db"));
   recordSession(mine, "Ada", 5000, "completed");
   recordSession(theirs, "Grace", 10, "completed");
+  addLogin("station_login", "palpa_station");
   {
     pqxx::connection owner(url());
     pqxx::work w(owner);
-    w.exec0(
-        "DO $$ BEGIN IF NOT EXISTS (SELECT 1 FROM pg_roles WHERE rolname = 'station_login') "
-        "THEN CREATE ROLE station_login LOGIN IN ROLE palpa_station; END IF; END $$");
     w.exec_params0("INSERT INTO stations (id) VALUES ($1)", mine.stationId());
     w.exec_params0("INSERT INTO station_logins (login, station_id) VALUES ('station_login', $1)",
                    mine.stationId());
@@ -237,41 +256,26 @@ TEST_F(StationSyncTest, AStationsLoginSendsItsOwnSessionsAndNoOtherStations) {
   EXPECT_EQ(sent.sent, 1);
   EXPECT_EQ(sent.samples, 5000u);
   EXPECT_EQ(syncStation(mine, station).alreadyThere, 1);
-  try {
-    syncStation(theirs, station);
-    ADD_FAILURE() << "a login sent another station's sessions";
-  } catch (const LoadError& e) {
-    const std::string message = e.what();
-    EXPECT_NE(message.find("login station_login uploads as station " + mine.stationId() +
-                           ", and this database is station " + theirs.stationId() + "'s"),
-              std::string::npos)
-        << message;
-  }
+  EXPECT_NE(syncRefusal(theirs, "station_login")
+                .find("login station_login uploads as station " + mine.stationId() +
+                      ", and this database is station " + theirs.stationId() + "'s"),
+            std::string::npos);
   EXPECT_EQ(count("SELECT count(*) FROM sessions"), 1);
   EXPECT_EQ(count("SELECT count(*) FROM samples"), 5000);
   // A station's login mapped to no station is told how to register it, before anything is sent.
-  {
-    pqxx::connection owner(url());
-    pqxx::work w(owner);
-    w.exec0(
-        "DO $$ BEGIN IF NOT EXISTS (SELECT 1 FROM pg_roles WHERE rolname = 'unmapped_login') "
-        "THEN CREATE ROLE unmapped_login LOGIN IN ROLE palpa_station; END IF; END $$");
-    w.commit();
-  }
-  SessionUploader unmapped(s_server->url(m_database, "unmapped_login"));
-  try {
-    syncStation(theirs, unmapped);
-    ADD_FAILURE() << "an unmapped login sent sessions";
-  } catch (const LoadError& e) {
-    const std::string message = e.what();
-    EXPECT_NE(message.find("login unmapped_login uploads as no station"), std::string::npos)
-        << message;
-    EXPECT_NE(message.find("INSERT INTO station_logins (login, station_id) VALUES "
-                           "('unmapped_login', '" +
-                           theirs.stationId() + "')"),
-              std::string::npos)
-        << message;
-  }
+  addLogin("unmapped_login", "palpa_station");
+  const std::string unmapped = syncRefusal(theirs, "unmapped_login");
+  EXPECT_NE(unmapped.find("login unmapped_login uploads as no station"), std::string::npos)
+      << unmapped;
+  EXPECT_NE(unmapped.find("INSERT INTO station_logins (login, station_id) VALUES "
+                          "('unmapped_login', '" +
+                          theirs.stationId() + "')"),
+            std::string::npos)
+      << unmapped;
+  // A scoring worker's login is not a station's.
+  addLogin("a_worker_login", "palpa_worker");
+  EXPECT_NE(syncRefusal(theirs, "a_worker_login").find("login a_worker_login is not a station's"),
+            std::string::npos);
   EXPECT_EQ(count("SELECT count(*) FROM sessions"), 1);
 }
 
