@@ -4,7 +4,6 @@
 #include <charconv>
 #include <cmath>
 
-#include "palpa/centre/centre_schema.h"
 #include "palpa/centre/sample_block.h"
 #include "palpa/core/load_error.h"
 #include "palpa/data/sample_fields.h"
@@ -27,17 +26,6 @@ const std::string& sessionSelect() {
       "s.organ_parameters::text, s.parameters::text, s.uuid::text, s.station_id "
       "FROM sessions s JOIN trainees t ON t.id = s.trainee_id ";
   return sql;
-}
-
-// A binary result's INTEGER sample_count in column 0, or 0 unless it is one of 1..
-// kSamplesPerBlock (the schema's bounds), so a damaged or hostile server cannot make the
-// reader allocate what it likes.
-std::size_t blockCount(const PgResult& r, int row) {
-  if (r.isNull(row, 0) || r.length(row, 0) != 4) return 0;
-  const char* v = r.raw(row, 0);
-  std::uint32_t n = 0;
-  for (int k = 0; k < 4; ++k) n = n << 8 | static_cast<unsigned char>(v[k]);
-  return n <= kSamplesPerBlock ? n : 0;
 }
 
 data::SessionInfo readSession(const PgResult& r, int row) {
@@ -132,12 +120,15 @@ std::vector<core::ServoSample> CentreSource::samples(std::int64_t session) const
           " FROM sample_blocks WHERE session_uuid = (SELECT uuid FROM sessions WHERE id = "
           "$1::bigint) ORDER BY block",
       {std::to_string(session)});
+  std::vector<std::size_t> counts(static_cast<std::size_t>(r.rows()));
   std::size_t total = 0;
   for (int row = 0; row < r.rows(); ++row) {
-    if (blockCount(r, row) == 0) {
+    const std::size_t n = sampleBlockCount(r.raw(row, 0), r.isNull(row, 0) ? -1 : r.length(row, 0));
+    if (n == 0) {
       throw LoadError(where(), 0, what + ": block " + std::to_string(row) + " has a bad count");
     }
-    total += blockCount(r, row);
+    counts[static_cast<std::size_t>(row)] = n;
+    total += n;
   }
   std::vector<core::ServoSample> out(total);
   std::array<const char*, data::kSampleFieldCount> arrays{};
@@ -148,7 +139,7 @@ std::vector<core::ServoSample> CentreSource::samples(std::int64_t session) const
       arrays[k] = r.raw(row, k + 1);
       lengths[k] = r.length(row, k + 1);
     }
-    const std::size_t n = blockCount(r, row);
+    const std::size_t n = counts[static_cast<std::size_t>(row)];
     if (!readSampleBlock(arrays, lengths, std::span(out).subspan(first, n))) {
       throw LoadError(where(), 0, what + ": block " + std::to_string(row) + " is malformed");
     }

@@ -62,10 +62,10 @@ class PgConnection {
                       const PgParameters& parameters = {}) const;
 
  private:
-  PGconn* m_conn = nullptr;
   PgResult run(const std::string& what, const std::string& sql, const PgParameters& parameters,
-             ExecStatusType expected, int resultFormat) const;
+               ExecStatusType expected, int resultFormat) const;
 
+  PGconn* m_conn = nullptr;
   std::string m_url;
 };
 

@@ -51,8 +51,7 @@ void produce(const SampleFeed& read, Ring& ring) {
 
 }  // namespace
 
-void readAhead(const SampleFeed& read, std::size_t depth,
-               const std::function<void(std::span<const core::ServoSample>)>& take) {
+void readAhead(const SampleFeed& read, std::size_t depth, const SampleTake& take) {
   Ring ring(depth > 0 ? depth : 1);
   std::thread reader([&] { produce(read, ring); });
   try {

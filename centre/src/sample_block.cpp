@@ -6,6 +6,7 @@
 #include <cstring>
 #include <limits>
 
+#include "palpa/centre/centre_schema.h"
 #include "palpa/data/sample_fields.h"
 
 namespace palpa::centre {
@@ -111,6 +112,12 @@ void appendSampleBlock(std::string& out, const std::array<unsigned char, 16>& uu
     put32(length, static_cast<std::uint32_t>(at - length - 4));
   }
   out.resize(static_cast<std::size_t>(at - out.data()));
+}
+
+std::size_t sampleBlockCount(const char* value, int length) {
+  if (value == nullptr || length != 4) return 0;
+  const std::uint32_t n = get32(value);
+  return n <= kSamplesPerBlock ? n : 0;
 }
 
 bool readSampleBlock(std::span<const char* const> arrays, std::span<const int> lengths,

@@ -2,13 +2,12 @@
 
 #include <algorithm>
 #include <array>
-#include <bit>
 #include <charconv>
 #include <cmath>
-#include <cstring>
 #include <optional>
 
 #include "palpa/centre/centre_schema.h"
+#include "palpa/centre/sample_block.h"
 #include "palpa/core/load_error.h"
 #include "palpa/data/sample_fields.h"
 #include "pg_connection.h"
@@ -79,7 +78,7 @@ bool parseUuid(const std::string& text, std::array<unsigned char, 16>& out) {
 }
 
 SampleFeed feedOf(std::span<const core::ServoSample> samples) {
-  return [samples](const std::function<void(std::span<const core::ServoSample>)>& take) {
+  return [samples](const SampleTake& take) {
     for (std::size_t first = 0; first < samples.size(); first += kSamplesPerBlock) {
       take(samples.subspan(first, std::min<std::size_t>(kSamplesPerBlock, samples.size() - first)));
     }

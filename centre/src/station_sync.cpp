@@ -31,12 +31,10 @@ bool sendOne(const data::SessionStore& store, SessionUploader& server,
   upload.info = info;
   upload.sampleCount = static_cast<std::uint64_t>(info.samples);
   // Read from SQLite a block at a time while the server stores the blocks before.
-  const SampleFeed read = [&](const std::function<void(std::span<const core::ServoSample>)>& take) {
+  const SampleFeed read = [&](const SampleTake& take) {
     store.forEachSamplePiece(info.id, kSamplesPerBlock, take);
   };
-  upload.samples = [&](const std::function<void(std::span<const core::ServoSample>)>& take) {
-    readAhead(read, kReadAheadBlocks, take);
-  };
+  upload.samples = [&](const SampleTake& take) { readAhead(read, kReadAheadBlocks, take); };
   upload.events = store.events(info.id);
   upload.metrics = store.metrics(info.id);
   upload.breakdownJson = store.breakdown(info.id);

@@ -20,6 +20,7 @@
 
 #include "palpa/centre/centre_schema.h"
 #include "palpa/centre/centre_source.h"
+#include "palpa/centre/sample_block.h"
 #include "palpa/centre/session_upload.h"
 #include "palpa/centre/station_sync.h"
 #include "palpa/data/session_store.h"

@@ -13,7 +13,7 @@
 namespace palpa::centre {
 namespace {
 
-using Take = std::function<void(std::span<const core::ServoSample>)>;
+using Take = SampleTake;
 
 // A feed of pieces of the given sizes, the samples' ticks 0, 1, 2, ... across them; counts
 // the pieces it has given in `given`.

@@ -182,5 +182,20 @@ TEST(SampleBlock, MalformedArraysAreRefused) {
   EXPECT_TRUE(std::isnan(first));
 }
 
+TEST(SampleBlock, ACountOutsideTheSchemasBoundsIsRefused) {
+  const auto count = [](std::uint32_t n, int length = 4) {
+    const char value[4] = {static_cast<char>(n >> 24), static_cast<char>(n >> 16),
+                           static_cast<char>(n >> 8), static_cast<char>(n)};
+    return sampleBlockCount(value, length);
+  };
+  EXPECT_EQ(count(1), 1u);
+  EXPECT_EQ(count(1000), 1000u);
+  EXPECT_EQ(count(0), 0u);
+  EXPECT_EQ(count(1001), 0u);
+  EXPECT_EQ(count(0xffffffffu), 0u);  // -1, or 4 billion: never allocated
+  EXPECT_EQ(count(1000, 8), 0u);      // not an INTEGER
+  EXPECT_EQ(sampleBlockCount(nullptr, -1), 0u);
+}
+
 }  // namespace
 }  // namespace palpa::centre

@@ -332,7 +332,7 @@ TEST_F(StationSyncTest, PiecesOfAnySizeAreStoredInBlocksOfAThousand) {
   SessionUpload upload;
   upload.info = store.session(id);
   upload.sampleCount = samples.size();
-  upload.samples = [&](const std::function<void(std::span<const core::ServoSample>)>& take) {
+  upload.samples = [&](const SampleTake& take) {
     std::size_t first = 0;
     for (const std::size_t n : {1, 999, 1500, 0, 3, 497, 210}) {
       take(std::span(samples).subspan(first, n));

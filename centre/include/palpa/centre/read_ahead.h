@@ -13,7 +13,6 @@ namespace palpa::centre {
 // exception from either ends both: `read`'s is rethrown here once `take` has had every piece
 // before it; `take`'s stops `read` at its next piece and is rethrown once the thread is
 // joined. Returns when `read` has returned and `take` has had every piece.
-void readAhead(const SampleFeed& read, std::size_t depth,
-               const std::function<void(std::span<const core::ServoSample>)>& take);
+void readAhead(const SampleFeed& read, std::size_t depth, const SampleTake& take);
 
 }  // namespace palpa::centre

@@ -4,6 +4,7 @@
 // PostgreSQL array a kSampleFields column, in PostgreSQL's binary format, written into a
 // binary COPY row and read back from a binary result.
 #include <array>
+#include <cstddef>
 #include <cstdint>
 #include <span>
 #include <string>
@@ -25,6 +26,11 @@ struct SampleBlockScratch {
 // as NULL, as the station stores it.
 void appendSampleBlock(std::string& out, const std::array<unsigned char, 16>& uuid, int block,
                        std::span<const core::ServoSample> samples, SampleBlockScratch& scratch);
+
+// A block's sample_count from its INTEGER value in the binary format (4 bytes, big-endian),
+// or 0 unless it is one of 1..kSamplesPerBlock (the schema's bounds), so that a damaged or
+// hostile server cannot make the reader allocate what it likes.
+std::size_t sampleBlockCount(const char* value, int length);
 
 // The n = out.size() samples of one block from its kSampleFieldCount arrays (arrays[k] and
 // lengths[k]: column k's value in the binary format, in kSampleFields' order), bit for bit,

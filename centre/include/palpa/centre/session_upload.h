@@ -10,7 +10,6 @@
 #include <string>
 #include <vector>
 
-#include "palpa/centre/sample_block.h"
 #include "palpa/core/servo_sample.h"
 #include "palpa/data/session_store.h"
 
@@ -18,11 +17,12 @@ namespace palpa::centre {
 
 class PgConnection;
 
+// What a feed hands its pieces of samples to.
+using SampleTake = std::function<void(std::span<const core::ServoSample>)>;
 // Gives `take` a session's samples in (tick, tool) order, a piece at a time, as it reads
 // them (SessionStore::forEachSamplePiece, or samples in memory: feedOf). Pieces of
 // kSamplesPerBlock cost the upload no copy.
-using SampleFeed =
-    std::function<void(const std::function<void(std::span<const core::ServoSample>)>& take)>;
+using SampleFeed = std::function<void(const SampleTake& take)>;
 
 // The samples in memory, as a feed.
 SampleFeed feedOf(std::span<const core::ServoSample> samples);
